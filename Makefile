@@ -1,0 +1,30 @@
+# rfsea-gen: `make generate` and `make test` are all a new user needs.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: all generate test check bench clean
+
+all: generate
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test,plot]'
+	touch $(STAMP)
+
+generate: $(STAMP)
+	$(BIN)/rfsea-gen generate derive/*.toml
+
+check: $(STAMP)
+	$(BIN)/rfsea-gen generate --check derive/*.toml
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/python bench/derive.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis

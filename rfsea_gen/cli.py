@@ -1,0 +1,251 @@
+"""Command line: a thin layer over the stages; all work happens in the modules."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+import sympy as sp
+
+from . import __version__
+from .topology import TopologyError
+
+__all__ = ["main", "UsageError"]
+
+
+class UsageError(Exception):
+    """A bad command-line value: printed as one line, exit status 2."""
+
+
+def _load(path, params=()):
+    from .lagrange import derive
+    from .topology import load
+
+    topology = load(path)
+    if params:
+        topology = topology.with_values(_overrides(params))
+    return derive(topology)
+
+
+def _overrides(params):
+    out = {}
+    for item in params:
+        name, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = None
+        if not sep or number is None or not math.isfinite(number):
+            raise UsageError(f"--param {item!r}: expected NAME=VALUE with a finite number")
+        out[name.strip()] = number
+    return out
+
+
+def _rows(matrix: np.ndarray) -> list:
+    return [[float(v) for v in row] for row in np.atleast_2d(matrix)]
+
+
+def _symbolic_rows(matrix) -> list | None:
+    return None if matrix is None else [[str(v) for v in matrix.row(i)]
+                                        for i in range(matrix.rows)]
+
+
+# --------------------------------------------------------------------------- ss
+
+
+def cmd_ss(args) -> int:
+    from .model import numeric_model
+
+    d = _load(args.topology, args.param)
+    m = numeric_model(d)
+    if args.json:
+        print(json.dumps({
+            "topology": m.name, "states": list(m.states), "inputs": list(m.inputs),
+            "estimated": list(m.estimated), "outputs": list(m.outputs),
+            "A": _rows(m.A), "B": _rows(m.B), "C": _rows(m.C), "D": _rows(m.D),
+            "parameters": m.parameters, "linear": d.linear,
+            "symbolic": {k: _symbolic_rows(getattr(d, k)) for k in "ABCD"},
+        }, indent=2))
+        return 0
+    if args.latex:
+        for name in "ABCD":
+            matrix = getattr(d, name)
+            if matrix is not None:
+                print(f"{name} = {sp.latex(matrix)}")
+        return 0
+    kind = "exact (the model is linear)" if d.linear else "linearised about the origin"
+    print(f"{m.name}: augmented state space, {kind}")
+    print(f"  x = [{', '.join(m.states)}]   (estimated inputs are constant states)")
+    print(f"  u = [{', '.join(m.inputs)}]   y = [{', '.join(m.outputs)}]")
+    print("  x' = A x + B u,  y = C x + D u\n")
+    for name in "AB":
+        matrix = getattr(d, name)
+        if matrix is None:
+            print(f"{name}: too large for a symbolic form; numeric below")
+            continue
+        for (i, j), value in sorted(_nonzeros(matrix).items()):
+            print(f"  {name}[{i + 1},{j + 1}] = {value}")
+    print()
+    with np.printoptions(precision=6, linewidth=120, suppress=False):
+        for name in "ABCD":
+            print(f"{name} =\n{getattr(m, name)}\n")
+    return 0
+
+
+def _nonzeros(matrix):
+    return {(i, j): matrix[i, j] for i in range(matrix.rows) for j in range(matrix.cols)
+            if matrix[i, j] != 0}
+
+
+# --------------------------------------------------------------------------- tf
+
+
+def cmd_tf(args) -> int:
+    from .model import numeric_model
+
+    d = _load(args.topology, args.param)
+    m = numeric_model(d)
+    num, den = _numeric_transfer(m)
+    poles = np.roots(den)
+    if args.json:
+        out = {"topology": m.name, "inputs": list(m.all_inputs), "outputs": list(m.coordinates),
+               "denominator": {"symbolic": None if d.denominator is None else str(d.denominator),
+                               "coefficients": [float(c) for c in den]},
+               "numerators": [[{"symbolic": None if d.numerators is None
+                                else str(d.numerators[i, j]),
+                                "coefficients": [float(c) for c in num[i][j]]}
+                               for j in range(len(m.all_inputs))]
+                              for i in range(len(m.coordinates))],
+               "poles": [[float(p.real), float(p.imag)] for p in poles]}
+        print(json.dumps(out, indent=2))
+        return 0
+    if args.latex:
+        if d.numerators is None:
+            raise UsageError(f"{args.topology}: model too large for a symbolic transfer matrix")
+        print(r"G(s) = \frac{1}{\Delta(s)}" + sp.latex(d.numerators))
+        print(r"\Delta(s) = " + sp.latex(d.denominator))
+        return 0
+    print(f"{m.name}: transfer matrix, inputs [{', '.join(m.all_inputs)}] "
+          f"to coordinates [{', '.join(m.coordinates)}], over a common denominator")
+    if d.denominator is not None:
+        print(f"  Delta(s) = {d.denominator}")
+        for i, out in enumerate(m.coordinates):
+            for j, inp in enumerate(m.all_inputs):
+                print(f"  {out}/{inp} = ({sp.factor(d.numerators[i, j])}) / Delta(s)")
+    print("\nnumeric poles (rad/s):")
+    for p in poles:
+        print(f"  {p.real:+.6g} {p.imag:+.6g}j"
+              + (f"   ({abs(p) / (2 * np.pi):.4g} Hz)" if abs(p) > 0 else ""))
+    return 0
+
+
+def _numeric_transfer(m):
+    """Numerator and denominator coefficients (descending powers of s)."""
+    from scipy import signal
+
+    n = m.n_dof
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -np.linalg.solve(m.mass, m.stiffness)
+    A[n:, n:] = -np.linalg.solve(m.mass, m.damping)
+    B = np.vstack([np.zeros((n, len(m.all_inputs))), np.linalg.solve(m.mass, m.forcing)])
+    C = np.hstack([m.embedding, np.zeros_like(m.embedding)])
+    num = [[None] * len(m.all_inputs) for _ in m.coordinates]
+    den = None
+    for j in range(len(m.all_inputs)):
+        nj, den = signal.ss2tf(A, B, C, np.zeros((C.shape[0], B.shape[1])), input=j)
+        for i in range(len(m.coordinates)):
+            num[i][j] = np.trim_zeros(np.where(abs(nj[i]) < 1e-12 * abs(nj[i]).max(initial=1e-300),
+                                               0.0, nj[i]), "f")
+    return num, den
+
+
+# --------------------------------------------------------------------------- check
+
+
+def cmd_check(args) -> int:
+    from .checks import all_ok, check
+
+    d = _load(args.topology)
+    results = check(d)
+    ok = all_ok(results)
+    if args.json:
+        print(json.dumps({"topology": d.topology.name,
+                          "checks": [r.as_dict() for r in results], "ok": ok}, indent=2))
+        return 0 if ok else 1
+    if not results:
+        print(f"{d.topology.name}: no reference equations in {args.topology}")
+    for r in results:
+        print(f"{r.name:8s} {r.status.upper():13s} {r.kind}")
+        print(f"    printed: {r.printed}")
+        if r.status != "agrees":
+            print(f"    derived: {r.derived}")
+            for line in _evidence_lines(r.evidence):
+                print(f"    {line}")
+            if r.erratum:
+                print(f"    erratum: {r.erratum}")
+    counts = {s: sum(r.status == s for r in results)
+              for s in ("agrees", "erratum", "disagrees", "stale-erratum")}
+    print("\n" + ", ".join(f"{v} {k}" for k, v in counts.items() if v)
+          + ("  -> OK" if ok else "  -> FAILED"))
+    return 0 if ok else 1
+
+
+def _evidence_lines(evidence, prefix=""):
+    for key, value in evidence.items():
+        if isinstance(value, dict) and "symbolic_difference" not in value:
+            yield f"{prefix}{key}: " + ", ".join(f"{k}={_short(v)}" for k, v in value.items())
+        elif isinstance(value, dict):
+            yield f"{prefix}{key}:"
+            yield from _evidence_lines(value, prefix + "  ")
+        else:
+            yield f"{prefix}{key}: {value}"
+
+
+def _short(v):
+    return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+
+# --------------------------------------------------------------------------- main
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rfsea-gen", description="Derive, check and generate "
+                                "external-force observers for series elastic actuators.")
+    p.add_argument("--version", action="version", version=f"rfsea-gen {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    ss = sub.add_parser("ss", help="print the augmented state-space model")
+    tf = sub.add_parser("tf", help="print the transfer matrix")
+    for q in (ss, tf):
+        q.add_argument("topology")
+        q.add_argument("--json", action="store_true", help="one JSON object on stdout")
+        q.add_argument("--latex", action="store_true", help="symbolic matrices as LaTeX")
+        q.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                       help="override a parameter value (repeatable)")
+    ss.set_defaults(run=cmd_ss)
+    tf.set_defaults(run=cmd_tf)
+
+    ch = sub.add_parser("check", help="check the derivation against the file's references")
+    ch.add_argument("topology")
+    ch.add_argument("--json", action="store_true")
+    ch.set_defaults(run=cmd_check)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except (TopologyError, UsageError) as err:
+        print(f"rfsea-gen: error: {err}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

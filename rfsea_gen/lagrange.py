@@ -1,0 +1,354 @@
+"""Symbolic derivation: Lagrange equations with multipliers, elimination, state space.
+
+The steps follow Park, Paine & Oh (2017), Section II-C:
+
+1. ``L = T - V + sum_k lambda_k C_k`` and, for every coordinate ``q_i``,
+   ``d/dt dL/dq_i' - dL/dq_i + dD/dq_i' = Q_i`` (the paper's (5)-(9));
+2. the constraints are solved for the dependent coordinates and the
+   equations are projected onto the independent ones, which removes the
+   multipliers (the paper's (10)-(11));
+3. the reduced equations give mass, damping, stiffness and input matrices,
+   the augmented state space ``x = [q; q'; estimated inputs]`` (the
+   paper's (16)-(23)) and the transfer matrix with its common denominator
+   (the paper's (12)-(13)).
+
+Symbolic work stays polynomial: the inverse of the mass matrix is formed
+as adjugate over determinant only for small models (or diagonal ones);
+larger models keep the symbolic second-order form and leave the state
+space to numeric elimination in :mod:`rfsea_gen.model`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from . import units as _units
+from .topology import LAPLACE, Topology, TopologyError, time_derivative
+
+__all__ = ["Derivation", "derive", "SYMBOLIC_LIMIT"]
+
+#: Largest number of independent coordinates for which the symbolic state
+#: space and transfer matrix are formed with a dense adjugate.
+SYMBOLIC_LIMIT = 4
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """Everything derived symbolically from a topology.
+
+    Attributes
+    ----------
+    equations : tuple of sympy.Expr
+        Equations of motion with multipliers, one per coordinate, as
+        residuals ``d/dt dL/dq' - dL/dq + dD/dq' - Q = 0``.
+    dependent_solution : dict
+        Dependent coordinate symbol -> expression in the independent ones.
+    embedding : sympy.Matrix
+        ``d q / d q_ind`` (all coordinates by independent ones).
+    multipliers : dict
+        Multiplier symbol -> expression in independent coordinates,
+        velocities, accelerations and inputs.
+    reduced : tuple of sympy.Expr
+        Multiplier-free equations, one per independent coordinate.
+    mass, damping, stiffness, forcing : sympy.Matrix
+        ``mass q'' + damping q' + stiffness q = forcing u`` with ``u`` all
+        inputs in declaration order (exact when ``linear``).
+    A, B, C, D : sympy.Matrix or None
+        Augmented state space, None when the model is too large to invert
+        symbolically (see ``SYMBOLIC_LIMIT``).
+    numerators, denominator : sympy.Matrix, sympy.Expr, or None
+        Transfer matrix from all inputs to all coordinates:
+        ``numerators / denominator``, a polynomial in ``s`` each.
+    """
+
+    topology: Topology
+    lagrangian: sp.Expr
+    multiplier_symbols: tuple
+    equations: tuple
+    dependent_solution: dict
+    embedding: sp.Matrix
+    multipliers: dict
+    reduced: tuple
+    mass: sp.Matrix
+    damping: sp.Matrix
+    stiffness: sp.Matrix
+    forcing: sp.Matrix
+    linear: bool
+    states: tuple
+    inputs: tuple
+    estimated: tuple
+    outputs: tuple
+    A: sp.Matrix | None
+    B: sp.Matrix | None
+    C: sp.Matrix
+    D: sp.Matrix
+    numerators: sp.Matrix | None
+    denominator: sp.Expr | None
+
+    @property
+    def coordinates(self) -> tuple:
+        return tuple(c.name for c in self.topology.coordinates)
+
+    @property
+    def all_inputs(self) -> tuple:
+        return tuple(u.name for u in self.topology.inputs)
+
+    def transfer(self, output: str, input: str) -> sp.Expr:
+        """One entry of the transfer matrix, numerator over the common denominator."""
+        if self.numerators is None:
+            raise ValueError("model too large for a symbolic transfer matrix")
+        i, j = self.coordinates.index(output), self.all_inputs.index(input)
+        return self.numerators[i, j] / self.denominator
+
+
+def derive(topology: Topology) -> Derivation:
+    """Derive equations of motion, state space and transfer matrix.
+
+    Raises
+    ------
+    TopologyError
+        When the constraints cannot be solved for the dependent
+        coordinates, the mass matrix is singular, the origin is not an
+        equilibrium, or a derived expression has inconsistent units.
+    """
+    top = topology
+    lambdas = tuple(sp.Symbol(f"lambda_{name}", real=True) for name, _ in top.constraints)
+    lagrangian = top.kinetic - top.potential + sum(
+        (lam * c for lam, (_, c) in zip(lambdas, top.constraints)), sp.S.Zero)
+    equations = tuple(_lagrange_equation(top, lagrangian, c) for c in top.coordinates)
+
+    solution = _solve_constraints(top)
+    substitution = _kinematic_substitution(top, solution)
+    independent = [top.coordinate(n) for n in top.independent]
+    embedding = sp.Matrix([[sp.diff(solution.get(c.symbol, c.symbol), q.symbol)
+                            for q in independent] for c in top.coordinates])
+    substituted = sp.Matrix([sp.expand(e.xreplace(substitution)) for e in equations])
+    reduced = tuple(sp.expand(e) for e in embedding.T * substituted)
+    if any(e.has(*lambdas) for e in reduced):
+        raise TopologyError(top.path, "constraints", "the multipliers do not cancel: "
+                            "the constraints are not holonomic in the coordinates given")
+    multipliers = _solve_multipliers(top, substituted, lambdas)
+    _check_units(top, lambdas, equations, reduced)
+
+    q = [c.symbol for c in independent]
+    qd = [c.velocity for c in independent]
+    qdd = [c.acceleration for c in independent]
+    u = [i.symbol for i in top.inputs]
+    E = sp.Matrix(reduced)
+    at_rest = {s: 0 for s in q + qd + qdd + u}
+    jac = {name: E.jacobian(v) for name, v in (("M", qdd), ("C", qd), ("K", q), ("F", u))}
+    linear = all(not m.has(*at_rest) for m in jac.values())
+    mass, damping, stiffness = (jac[k].xreplace(at_rest) for k in ("M", "C", "K"))
+    forcing = -jac["F"].xreplace(at_rest)
+    offset = E.xreplace(at_rest)
+    if any(e != 0 for e in offset):
+        raise TopologyError(top.path, "energy.potential", "the origin is not an equilibrium "
+                            f"(the resting generalised forces are {list(offset)}); write the "
+                            "energies about the equilibrium")
+    _check_mass(top, mass)
+    for j, i in enumerate(top.inputs):
+        if all(f == 0 for f in forcing[:, j]):
+            raise TopologyError(top.path, f"inputs.{i.name}.acts_on", f"input {i.name} enters "
+                                "no equation of motion (it acts on nothing that moves)")
+
+    known = [i for i in top.inputs if not i.estimated]
+    estimated = [i for i in top.inputs if i.estimated]
+    A, B = _state_space(mass, damping, stiffness, forcing, top.inputs)
+    measured_rows = [top.coordinates.index(top.coordinate(n)) for n in top.measured]
+    n = len(independent)
+    C = sp.zeros(len(measured_rows), 2 * n + len(estimated))
+    for r, row in enumerate(measured_rows):
+        C[r, :n] = embedding[row, :].xreplace(at_rest)
+    D = sp.zeros(len(measured_rows), len(known))
+    numerators, denominator = _transfer_matrix(mass, damping, stiffness, forcing,
+                                               embedding.xreplace(at_rest))
+    states = (tuple(c.name for c in independent)
+              + tuple(c.name + "_dot" for c in independent)
+              + tuple(i.name for i in estimated))
+    derivation = Derivation(
+        topology=top, lagrangian=lagrangian, multiplier_symbols=lambdas, equations=equations,
+        dependent_solution=solution, embedding=embedding, multipliers=multipliers,
+        reduced=reduced, mass=mass, damping=damping, stiffness=stiffness, forcing=forcing,
+        linear=linear, states=states, inputs=tuple(i.name for i in known),
+        estimated=tuple(i.name for i in estimated), outputs=tuple(top.measured),
+        A=A, B=B, C=C, D=D, numerators=numerators, denominator=denominator)
+    _check_state_space_units(derivation)
+    return derivation
+
+
+def _lagrange_equation(top, lagrangian, coordinate):
+    """``d/dt dL/dq' - dL/dq + dD/dq' - Q`` for one coordinate."""
+    momentum = sp.diff(lagrangian, coordinate.velocity)
+    generalised_force = sum((u.symbol * sp.diff(u.acts_on, coordinate.symbol)
+                             for u in top.inputs), sp.S.Zero)
+    return sp.expand(time_derivative(momentum, top.coordinates)
+                     - sp.diff(lagrangian, coordinate.symbol)
+                     + sp.diff(top.dissipation, coordinate.velocity)
+                     - generalised_force)
+
+
+def _solve_constraints(top):
+    """Dependent coordinate symbol -> expression in the independent ones."""
+    dependent = [top.coordinate(n) for n in top.dependent]
+    if not dependent:
+        return {}
+    cons = sp.Matrix([c for _, c in top.constraints])
+    qd = [c.symbol for c in dependent]
+    jac = cons.jacobian(qd)
+    names = ", ".join(top.dependent)
+    if jac.has(*qd):
+        raise TopologyError(top.path, "constraints", f"cannot be solved for the dependent "
+                            f"coordinates {names}: they enter nonlinearly")
+    det = sp.factor(jac.det())
+    numeric = det.xreplace(top.values).xreplace({c.symbol: 0 for c in top.coordinates})
+    if det == 0 or (numeric.is_number and abs(float(numeric)) < 1e-300):
+        raise TopologyError(top.path, "constraints", f"cannot be solved for the dependent "
+                            f"coordinates {names}: the constraint Jacobian is singular")
+    rest = cons - jac * sp.Matrix(qd)
+    values = jac.LUsolve(-rest)
+    return {s: sp.cancel(v) for s, v in zip(qd, values)}
+
+
+def _kinematic_substitution(top, solution):
+    """Dependent coordinates, velocities and accelerations in independent terms."""
+    out = {}
+    for c in top.coordinates:
+        if c.symbol in solution:
+            g = solution[c.symbol]
+            out[c.symbol] = g
+            out[c.velocity] = time_derivative(g, top.coordinates)
+            out[c.acceleration] = time_derivative(g, top.coordinates, 2)
+    return out
+
+
+def _solve_multipliers(top, substituted, lambdas):
+    if not lambdas:
+        return {}
+    rows = [top.coordinates.index(top.coordinate(n)) for n in top.dependent]
+    eqs = sp.Matrix([substituted[r] for r in rows])
+    coeff = eqs.jacobian(lambdas)
+    rest = eqs - coeff * sp.Matrix(lambdas)
+    values = coeff.LUsolve(-rest)
+    return {lam: sp.expand(v) for lam, v in zip(lambdas, values)}
+
+
+def _check_mass(top, mass):
+    det = mass.det(method="berkowitz") if mass.shape[0] <= SYMBOLIC_LIMIT else None
+    if det is not None and sp.expand(det) == 0:
+        raise TopologyError(top.path, "energy.kinetic", "the mass matrix of the independent "
+                            "coordinates is singular for every parameter value")
+    numeric = np.array(mass.xreplace(top.values), dtype=float)
+    eig = np.linalg.eigvalsh((numeric + numeric.T) / 2)
+    if eig.min() <= 1e-12 * max(eig.max(), 1e-300):
+        names = ", ".join(top.independent)
+        raise TopologyError(top.path, "energy.kinetic", "the mass matrix of "
+                            f"({names}) is not positive definite at the parameter values "
+                            f"(eigenvalues {', '.join(f'{e:.3g}' for e in eig)})")
+
+
+def _inverse_times(mass, rhs):
+    """``mass^-1 rhs`` as readable rational entries, or None if too large."""
+    n = mass.shape[0]
+    if mass.is_diagonal():
+        return sp.Matrix(rhs.shape[0], rhs.shape[1],
+                         lambda i, j: sp.cancel(rhs[i, j] / mass[i, i]))
+    if n > SYMBOLIC_LIMIT:
+        return None
+    det = sp.expand(mass.det(method="berkowitz"))
+    product = mass.adjugate(method="berkowitz") * rhs
+    return product.applyfunc(lambda e: sp.cancel(sp.expand(e) / det))
+
+
+def _state_space(mass, damping, stiffness, forcing, inputs):
+    n = mass.shape[0]
+    known = [j for j, i in enumerate(inputs) if not i.estimated]
+    estimated = [j for j, i in enumerate(inputs) if i.estimated]
+    rhs = (-stiffness).row_join(-damping).row_join(forcing)
+    solved = _inverse_times(mass, rhs)
+    if solved is None:
+        return None, None
+    ne = len(estimated)
+    A = sp.zeros(2 * n + ne, 2 * n + ne)
+    A[:n, n:2 * n] = sp.eye(n)
+    A[n:2 * n, :2 * n] = solved[:, :2 * n]
+    for k, j in enumerate(estimated):
+        A[n:2 * n, 2 * n + k] = solved[:, 2 * n + j]
+    B = sp.zeros(2 * n + ne, len(known))
+    for k, j in enumerate(known):
+        B[n:2 * n, k] = solved[:, 2 * n + j]
+    return A, B
+
+
+def _transfer_matrix(mass, damping, stiffness, forcing, embedding):
+    """Numerators (all coordinates x all inputs) and the common denominator."""
+    s = LAPLACE
+    n = mass.shape[0]
+    if n > SYMBOLIC_LIMIT:
+        return None, None
+    Z = (mass * s**2 + damping * s + stiffness).applyfunc(sp.expand)
+    determinant = sp.expand(Z.det(method="berkowitz"))
+    # scale so the coefficients are polynomials in the parameters (for the
+    # RFSEA the leading one is then the paper's alpha)
+    scale = sp.S.One
+    for coefficient in sp.Poly(determinant, s).coeffs():
+        scale = sp.lcm(scale, sp.fraction(sp.cancel(coefficient))[1])
+    denominator = sp.collect(sp.expand(determinant * scale), s)
+    independent = Z.adjugate(method="berkowitz") * forcing
+    numerators = (embedding * independent).applyfunc(
+        lambda e: sp.collect(sp.expand(e * scale), s))
+    return numerators, denominator
+
+
+def _check_units(top, lambdas, equations, reduced):
+    """Every equation of motion must be dimensionally consistent, term by term."""
+    dims = top.units
+    joule = _units.parse_unit("J")
+    for lam, (name, c) in zip(lambdas, top.constraints):
+        dims[lam] = joule / _units.dimension_of(c, dims)
+    for coordinate, e in zip(top.coordinates, equations):
+        _dimension_or_fail(top, f"equation of motion for {coordinate.name}", e, dims)
+    for name, e in zip(top.independent, reduced):
+        _dimension_or_fail(top, f"reduced equation for {name}", e, dims)
+
+
+def _dimension_or_fail(top, what, expression, dims):
+    try:
+        return _units.dimension_of(expression, dims)
+    except _units.UnitError as err:
+        raise TopologyError(top.path, "units", f"{what}: {err}") from None
+
+
+def _check_state_space_units(d):
+    """``A[i, j]`` must have dimension ``dim(x_i) / (dim(x_j) s)``, ``B`` likewise."""
+    if d.A is None:
+        return
+    dims = d.topology.units
+    state_dims = _state_dims(d, dims)
+    per_second = _units.parse_unit("1/s")
+    input_dims = [dims[d.topology.inputs[[i.name for i in d.topology.inputs].index(n)].symbol]
+                  for n in d.inputs]
+    for name, matrix, columns in (("A", d.A, state_dims), ("B", d.B, input_dims)):
+        for i in range(matrix.rows):
+            for j in range(matrix.cols):
+                if matrix[i, j] == 0:
+                    continue
+                found = _dimension_or_fail(d.topology, f"{name}[{i + 1},{j + 1}]",
+                                           matrix[i, j], dims)
+                expected = state_dims[i] * per_second / columns[j]
+                if found != expected:
+                    raise TopologyError(
+                        d.topology.path, "units", f"derived {name}[{i + 1},{j + 1}] = "
+                        f"{matrix[i, j]} has dimension {_units.format_dim(found)}, expected "
+                        f"{_units.format_dim(expected)}")
+
+
+def _state_dims(d, dims):
+    top = d.topology
+    n = len(top.independent)
+    per_second = _units.parse_unit("1/s")
+    coordinate_dims = [top.coordinate(name).unit for name in top.independent]
+    estimated = [dims[next(i.symbol for i in top.inputs if i.name == e)] for e in d.estimated]
+    return coordinate_dims + [c * per_second for c in coordinate_dims[:n]] + estimated

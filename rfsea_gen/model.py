@@ -1,0 +1,117 @@
+"""Numeric model: the derivation evaluated at parameter values.
+
+The state space is formed here by numeric elimination from the second-order
+matrices (a linear solve, not a symbolic inverse), so it exists for every
+model size; the symbolic ``A``, ``B`` of the derivation, where formed, must
+agree with it (a test checks that).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+import sympy as sp
+
+from .lagrange import Derivation
+
+__all__ = ["Model", "numeric_model", "evaluate"]
+
+
+@dataclass(frozen=True)
+class Model:
+    """A linear SEA model at one set of parameter values.
+
+    ``mass q'' + damping q' + stiffness q = forcing u`` for the independent
+    coordinates ``q``; ``embedding`` maps them to all coordinates. The
+    augmented state space is ``x' = A x + B u_known``, ``y = C x + D u_known``
+    with the estimated inputs as constant states at the end of ``x``.
+    """
+
+    name: str
+    states: tuple
+    inputs: tuple
+    estimated: tuple
+    outputs: tuple
+    coordinates: tuple
+    all_inputs: tuple
+    parameters: dict
+    mass: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    forcing: np.ndarray
+    embedding: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    @property
+    def n_dof(self) -> int:
+        return self.mass.shape[0]
+
+    def transfer(self, s) -> np.ndarray:
+        """Transfer matrix from all inputs to all coordinates at complex ``s``.
+
+        Returns an array of shape ``(len(s), n_coordinates, n_inputs)``.
+        """
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        Z = (self.mass[None] * s[:, None, None] ** 2 + self.damping[None] * s[:, None, None]
+             + self.stiffness[None])
+        G = np.linalg.solve(Z, np.broadcast_to(self.forcing, (len(s),) + self.forcing.shape))
+        return self.embedding[None] @ G
+
+    def second_order_rhs(self, q, qd, u) -> np.ndarray:
+        """Accelerations of the independent coordinates for all inputs ``u``."""
+        return np.linalg.solve(self.mass, self.forcing @ u - self.damping @ qd
+                               - self.stiffness @ q)
+
+
+def evaluate(matrix: sp.Matrix, values: Mapping) -> np.ndarray:
+    """A symbolic matrix at numeric parameter values, as a float array."""
+    numeric = matrix.xreplace(dict(values))
+    try:
+        return np.array(numeric.tolist(), dtype=float).reshape(matrix.shape) + 0.0
+    except TypeError:
+        free = sorted(str(s) for s in numeric.free_symbols)
+        raise ValueError(f"symbols without a value: {', '.join(free)}") from None
+
+
+def numeric_model(derivation: Derivation, values: Mapping | None = None) -> Model:
+    """Evaluate a derivation at the topology's parameter values (or ``values``).
+
+    Parameters
+    ----------
+    derivation : Derivation
+    values : mapping of sympy.Symbol to float, optional
+        Replaces the file's values; every parameter must be covered.
+    """
+    d = derivation
+    top = d.topology
+    values = dict(top.values if values is None else values)
+    at_rest = {c.symbol: 0 for c in top.coordinates}
+    mass, damping, stiffness, forcing = (evaluate(m, values) for m in
+                                         (d.mass, d.damping, d.stiffness, d.forcing))
+    embedding = evaluate(d.embedding.xreplace(at_rest), values)
+    n = mass.shape[0]
+    known = [j for j, u in enumerate(top.inputs) if not u.estimated]
+    estimated = [j for j, u in enumerate(top.inputs) if u.estimated]
+    solved = np.linalg.solve(mass, np.hstack([-stiffness, -damping, forcing]))
+    ne = len(estimated)
+    A = np.zeros((2 * n + ne, 2 * n + ne))
+    A[:n, n:2 * n] = np.eye(n)
+    A[n:2 * n, :2 * n] = solved[:, :2 * n]
+    A[n:2 * n, 2 * n:] = solved[:, [2 * n + j for j in estimated]]
+    B = np.zeros((2 * n + ne, len(known)))
+    B[n:2 * n, :] = solved[:, [2 * n + j for j in known]]
+    if d.A is not None:
+        # exact evaluation keeps structural zeros exactly zero
+        A, B = evaluate(d.A, values), evaluate(d.B, values)
+    C = evaluate(d.C, values)
+    D = evaluate(d.D, values)
+    return Model(name=top.name, states=d.states, inputs=d.inputs, estimated=d.estimated,
+                 outputs=d.outputs, coordinates=d.coordinates, all_inputs=d.all_inputs,
+                 parameters={str(k): float(v) for k, v in values.items()},
+                 mass=mass, damping=damping, stiffness=stiffness, forcing=forcing,
+                 embedding=embedding, A=A, B=B, C=C, D=D)

@@ -1,0 +1,648 @@
+"""Read and validate a topology file: the one place that reads them.
+
+A topology file is TOML. It declares parameters, generalised coordinates,
+energies, holonomic constraints, inputs (generalised forces), which
+coordinates are independent and measured, and optional reference equations.
+Every expression is parsed by :mod:`rfsea_gen.expr`, which never evaluates
+text as Python; every name must be declared and be a valid, non-reserved
+identifier in both Python and C.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import keyword
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import sympy as sp
+
+from . import expr as _expr
+from . import units as _units
+
+__all__ = [
+    "TopologyError",
+    "Parameter",
+    "Coordinate",
+    "Input",
+    "Reference",
+    "Topology",
+    "load",
+    "loads",
+    "time_derivative",
+    "LAPLACE",
+]
+
+#: The Laplace variable, usable only in transfer-function references.
+LAPLACE = sp.Symbol("s")
+
+MAX_FILE_BYTES = 200_000
+MAX_NAME_LENGTH = 32
+NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+
+C_KEYWORDS = frozenset(
+    """auto break case char const continue default do double else enum extern
+    float for goto if inline int long register restrict return short signed
+    sizeof static struct switch typedef union unsigned void volatile while
+    _Bool _Complex _Imaginary bool true false NULL asm alignas alignof and
+    and_eq bitand bitor catch class compl const_cast constexpr decltype delete
+    dynamic_cast explicit export friend mutable namespace new noexcept not
+    not_eq nullptr operator or or_eq private protected public reinterpret_cast
+    static_assert static_cast template this thread_local throw try typeid
+    typename using virtual wchar_t xor xor_eq main errno assert""".split()
+)
+#: Names the generator itself uses, in expressions or in generated code.
+GENERATED_NAMES = frozenset(
+    """s t diff sin cos tan exp log sqrt pi np numpy math self x u y k A B C D
+    L M K F TS real kf efo state init update predict step reset estimate""".split()
+)
+RESERVED_SUFFIXES = ("_dot", "_ddot")
+RESERVED_PREFIXES = ("lambda_",)
+
+TOP_KEYS = {
+    "topology", "parameters", "coordinates", "energy", "constraints",
+    "inputs", "model", "definitions", "references", "observer",
+}
+REFERENCE_KINDS = ("equation", "entry", "denominator", "transfer")
+
+
+class TopologyError(Exception):
+    """A problem with a topology file, located by file and key.
+
+    ``str(err)`` is the one-line message the command line prints.
+    """
+
+    def __init__(self, path: str | Path, key: str, message: str):
+        self.path, self.key, self.message = str(path), key, message
+        super().__init__(f"{self.path}: {key}: {message}")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    symbol: sp.Symbol
+    value: float
+    unit: Any
+    unit_text: str
+    description: str
+    fixed: bool
+
+
+@dataclass(frozen=True)
+class Coordinate:
+    name: str
+    symbol: sp.Symbol
+    velocity: sp.Symbol
+    acceleration: sp.Symbol
+    unit: Any
+    unit_text: str
+    description: str
+
+
+@dataclass(frozen=True)
+class Input:
+    name: str
+    symbol: sp.Symbol
+    unit: Any
+    unit_text: str
+    acts_on: sp.Expr
+    estimated: bool
+    description: str
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A printed equation to check the derivation against.
+
+    ``printed`` holds the parsed expression (``equation``: an
+    :class:`sympy.Equality`; ``transfer``: a dict ``(output, input) -> expr``;
+    otherwise an expression) and ``text`` the text as written in the file.
+    """
+
+    name: str
+    kind: str
+    text: Any
+    printed: Any
+    erratum: str | None
+    options: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Topology:
+    """A validated topology: symbols, parsed expressions, parameter values."""
+
+    path: str
+    name: str
+    description: str
+    assumptions: tuple[str, ...]
+    parameters: tuple[Parameter, ...]
+    coordinates: tuple[Coordinate, ...]
+    inputs: tuple[Input, ...]
+    kinetic: sp.Expr
+    potential: sp.Expr
+    dissipation: sp.Expr
+    constraints: tuple[tuple[str, sp.Expr], ...]
+    independent: tuple[str, ...]
+    measured: tuple[str, ...]
+    references: tuple[Reference, ...]
+    observer: Mapping[str, Any]
+    source_sha256: str
+    raw: Mapping[str, Any] = field(repr=False)
+
+    def coordinate(self, name: str) -> Coordinate:
+        return next(c for c in self.coordinates if c.name == name)
+
+    @property
+    def dependent(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.coordinates if c.name not in self.independent)
+
+    @property
+    def values(self) -> dict[sp.Symbol, float]:
+        """Parameter symbol -> value, for substitution."""
+        return {p.symbol: p.value for p in self.parameters}
+
+    @property
+    def units(self) -> dict[sp.Symbol, Any]:
+        """Every declared symbol (and derivative) -> its dimension."""
+        dims = {p.symbol: p.unit for p in self.parameters}
+        dims.update({u.symbol: u.unit for u in self.inputs})
+        per_second = _units.parse_unit("1/s")
+        for c in self.coordinates:
+            dims[c.symbol] = c.unit
+            dims[c.velocity] = c.unit * per_second
+            dims[c.acceleration] = c.unit * per_second**2
+        dims[LAPLACE] = per_second
+        return dims
+
+    def with_values(self, overrides: Mapping[str, float]) -> "Topology":
+        """A copy with some parameter values replaced (validated as in a file)."""
+        raw = _copy_tables(self.raw)
+        for name, value in overrides.items():
+            if name not in raw.get("parameters", {}):
+                raise TopologyError(self.path, f"parameters.{name}", "no such parameter")
+            raw["parameters"][name]["value"] = value
+        return _build(self.path, raw, self.source_sha256)
+
+
+def _copy_tables(table):
+    if isinstance(table, dict):
+        return {k: _copy_tables(v) for k, v in table.items()}
+    if isinstance(table, list):
+        return [_copy_tables(v) for v in table]
+    return table
+
+
+# --------------------------------------------------------------------------- entry points
+
+
+def load(path: str | Path) -> Topology:
+    """Read, parse and validate a topology file.
+
+    Raises
+    ------
+    TopologyError
+        With a one-line message naming the file, the key and the problem.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise TopologyError(path, "file", f"cannot read: {err.strerror}") from None
+    return loads(data, path)
+
+
+def loads(data: bytes | str, path: str | Path = "<string>") -> Topology:
+    """Parse and validate topology text (``path`` is used in messages only)."""
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    if len(data) > MAX_FILE_BYTES:
+        raise TopologyError(path, "file", f"larger than {MAX_FILE_BYTES} bytes")
+    try:
+        raw = tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise TopologyError(path, "file", "not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as err:
+        raise TopologyError(path, "toml", f"syntax error: {err}") from None
+    return _build(path, raw, hashlib.sha256(data).hexdigest())
+
+
+def time_derivative(expression: sp.Expr, coordinates, order: int = 1) -> sp.Expr:
+    """Total time derivative of an expression in coordinates and velocities.
+
+    Parameters and inputs are constant; accelerations are the highest
+    derivative represented, so differentiating one is an error.
+    """
+    for _ in range(order):
+        if any(expression.has(c.acceleration) for c in coordinates):
+            raise ValueError("derivatives above the second are not supported")
+        expression = sum(
+            (sp.diff(expression, c.symbol) * c.velocity
+             + sp.diff(expression, c.velocity) * c.acceleration
+             for c in coordinates),
+            sp.S.Zero,
+        )
+    return expression
+
+
+# --------------------------------------------------------------------------- building
+
+
+class _Reader:
+    """Typed access to the raw TOML tables, raising located errors."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def fail(self, key, message):
+        raise TopologyError(self.path, key, message)
+
+    def table(self, raw, key, required=True):
+        value = _dig(raw, key)
+        if value is None:
+            if required:
+                self.fail(key, "missing table")
+            return {}
+        if not isinstance(value, dict):
+            self.fail(key, f"must be a table, not {_toml_type(value)}")
+        return value
+
+    def string(self, raw, key, required=True, default=""):
+        value = _dig(raw, key)
+        if value is None:
+            if required:
+                self.fail(key, "missing")
+            return default
+        if not isinstance(value, str):
+            self.fail(key, f"must be a string, not {_toml_type(value)}")
+        return value
+
+    def boolean(self, raw, key, default=False):
+        value = _dig(raw, key)
+        if value is None:
+            return default
+        if not isinstance(value, bool):
+            self.fail(key, f"must be true or false, not {_toml_type(value)}")
+        return value
+
+    def number(self, raw, key, required=True):
+        value = _dig(raw, key)
+        if value is None:
+            if required:
+                self.fail(key, "missing value")
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(key, f"must be a number, not {_toml_type(value)}")
+        if not math.isfinite(value):
+            self.fail(key, f"must be finite (got {value})")
+        return float(value)
+
+    def names(self, raw, key, allowed, what):
+        value = _dig(raw, key)
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            self.fail(key, f"must be a list of {what} names")
+        for v in value:
+            if v not in allowed:
+                self.fail(key, f"'{v}' is not a declared {what}")
+        if len(set(value)) != len(value):
+            self.fail(key, "lists a name twice")
+        return tuple(value)
+
+    def keys(self, raw, key, allowed):
+        table = raw if key is None else _dig(raw, key)
+        for k in table:
+            if k not in allowed:
+                where = k if key is None else f"{key}.{k}"
+                self.fail(where, f"unknown key (expected one of: {', '.join(sorted(allowed))})")
+
+    def identifier(self, key, name, taken):
+        problem = identifier_problem(name)
+        if problem:
+            self.fail(key, problem)
+        if name in taken:
+            self.fail(key, f"name '{name}' is already declared as a {taken[name]}")
+
+    def expression(self, key, text, names, coordinates=None, required=True):
+        if text is None and not required:
+            return sp.S.Zero
+        if not isinstance(text, str):
+            self.fail(key, f"must be an expression string, not {_toml_type(text)}")
+
+        def derivative(e, n):
+            if coordinates is None:
+                raise _expr.ExprError("diff(...) is not allowed here")
+            try:
+                return time_derivative(e, coordinates, n)
+            except ValueError as err:
+                raise _expr.ExprError(str(err)) from None
+
+        try:
+            return _expr.parse(text, names, derivative=derivative)
+        except _expr.ExprError as err:
+            self.fail(key, str(err))
+
+    def unit(self, key, text):
+        if not isinstance(text, str):
+            self.fail(key, "missing unit string")
+        try:
+            return _units.parse_unit(text)
+        except _units.UnitError as err:
+            self.fail(key, str(err))
+
+    def dimension(self, key, expression, dims, expected=None, what=""):
+        try:
+            found = _units.dimension_of(expression, dims)
+        except _units.UnitError as err:
+            self.fail(key, f"inconsistent units: {err}")
+        if expected is not None and found != expected:
+            self.fail(key, f"{what} has dimension {_units.format_dim(found)}, "
+                           f"expected {_units.format_dim(expected)}")
+        return found
+
+
+def identifier_problem(name: str) -> str | None:
+    """Why ``name`` cannot be a declared name, or None if it can."""
+    if not isinstance(name, str) or not NAME_RE.match(name):
+        return (f"name {name!r} is not an identifier (a letter, then letters, "
+                "digits or underscores)")
+    if len(name) > MAX_NAME_LENGTH:
+        return f"name '{name}' is longer than {MAX_NAME_LENGTH} characters"
+    if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name in C_KEYWORDS:
+        return f"name '{name}' is a reserved word in Python or C"
+    if name in GENERATED_NAMES or name.startswith(RESERVED_PREFIXES) \
+            or name.endswith(RESERVED_SUFFIXES) or name.startswith("__"):
+        return f"name '{name}' is reserved by rfsea-gen"
+    return None
+
+
+def _dig(raw, key):
+    value = raw
+    for part in key.split("."):
+        if not isinstance(value, dict) or part not in value:
+            return None
+        value = value[part]
+    return value
+
+
+def _toml_type(value):
+    return {bool: "a boolean", int: "an integer", float: "a float", str: "a string",
+            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def _build(path, raw, sha256) -> Topology:
+    r = _Reader(path)
+    r.keys(raw, None, TOP_KEYS)
+    r.keys(raw, "topology", {"name", "description", "assumptions"}) if "topology" in raw else None
+    name = r.string(raw, "topology.name")
+    r.identifier("topology.name", name, {})
+    assumptions = _dig(raw, "topology.assumptions") or []
+    if not isinstance(assumptions, list) or not all(isinstance(a, str) for a in assumptions):
+        r.fail("topology.assumptions", "must be a list of strings")
+
+    taken: dict[str, str] = {}
+    names: dict[str, sp.Expr] = {}
+    parameters = _parameters(r, raw, taken, names)
+    coordinates = _coordinates(r, raw, taken, names)
+    dims = {p.symbol: p.unit for p in parameters}
+    per_second = _units.parse_unit("1/s")
+    for c in coordinates:
+        dims.update({c.symbol: c.unit, c.velocity: c.unit * per_second,
+                     c.acceleration: c.unit * per_second**2})
+    inputs = _inputs(r, raw, taken, names, coordinates, dims)
+    kinetic, potential, dissipation = _energies(r, raw, names, coordinates, dims)
+    constraints = _constraints(r, raw, names, coordinates, dims)
+    independent, measured = _model_section(r, raw, coordinates, constraints)
+
+    dims.update({u.symbol: u.unit for u in inputs})
+    references = _references(r, raw, names, coordinates, dims)
+    observer = r.table(raw, "observer", required=False)
+    return Topology(
+        path=str(path), name=name, description=r.string(raw, "topology.description", False),
+        assumptions=tuple(assumptions), parameters=parameters, coordinates=coordinates,
+        inputs=inputs, kinetic=kinetic, potential=potential, dissipation=dissipation,
+        constraints=constraints, independent=independent, measured=measured,
+        references=references, observer=observer, source_sha256=sha256, raw=raw,
+    )
+
+
+def _parameters(r, raw, taken, names):
+    table = r.table(raw, "parameters")
+    if not table:
+        r.fail("parameters", "declares no parameters")
+    out = []
+    for pname, spec in table.items():
+        key = f"parameters.{pname}"
+        r.identifier(key, pname, taken)
+        if not isinstance(spec, dict):
+            r.fail(key, "must be a table with value, unit and description")
+        r.keys(raw, key, {"value", "unit", "description", "fixed", "positive"})
+        value = r.number(raw, f"{key}.value")
+        if r.boolean(raw, f"{key}.positive", True) and value <= 0:
+            r.fail(f"{key}.value", f"must be positive (got {value:g}); set positive = false "
+                                   "if a non-positive value is meant")
+        unit_text = r.string(raw, f"{key}.unit")
+        positive = r.boolean(raw, f"{key}.positive", True)
+        symbol = sp.Symbol(pname, positive=True) if positive else sp.Symbol(pname, real=True)
+        out.append(Parameter(pname, symbol, value, r.unit(f"{key}.unit", unit_text), unit_text,
+                             r.string(raw, f"{key}.description", False),
+                             r.boolean(raw, f"{key}.fixed")))
+        taken[pname], names[pname] = "parameter", symbol
+    return tuple(out)
+
+
+def _coordinates(r, raw, taken, names):
+    table = r.table(raw, "coordinates")
+    if not table:
+        r.fail("coordinates", "declares no coordinates")
+    out = []
+    for cname, spec in table.items():
+        key = f"coordinates.{cname}"
+        r.identifier(key, cname, taken)
+        if not isinstance(spec, dict):
+            r.fail(key, "must be a table with unit and description")
+        r.keys(raw, key, {"unit", "description"})
+        unit_text = r.string(raw, f"{key}.unit")
+        out.append(Coordinate(cname, sp.Symbol(cname, real=True),
+                              sp.Symbol(cname + "_dot", real=True),
+                              sp.Symbol(cname + "_ddot", real=True),
+                              r.unit(f"{key}.unit", unit_text), unit_text,
+                              r.string(raw, f"{key}.description", False)))
+        taken[cname], names[cname] = "coordinate", out[-1].symbol
+    return tuple(out)
+
+
+def _inputs(r, raw, taken, names, coordinates, dims):
+    table = r.table(raw, "inputs")
+    if not table:
+        r.fail("inputs", "declares no inputs")
+    energy = _units.parse_unit("J")
+    out = []
+    for uname, spec in table.items():
+        key = f"inputs.{uname}"
+        r.identifier(key, uname, taken)
+        if not isinstance(spec, dict):
+            r.fail(key, "must be a table with unit, acts_on and description")
+        r.keys(raw, key, {"unit", "acts_on", "estimated", "description"})
+        unit_text = r.string(raw, f"{key}.unit")
+        unit = r.unit(f"{key}.unit", unit_text)
+        # acts_on may use parameters too (a lever arm), but not other inputs
+        acts_on = r.expression(f"{key}.acts_on", _dig(raw, f"{key}.acts_on"),
+                               _without_inputs(names, raw))
+        if not any(acts_on.has(c.symbol) for c in coordinates):
+            r.fail(f"{key}.acts_on", "must depend on at least one coordinate")
+        symbol = sp.Symbol(uname, real=True)
+        r.dimension(f"{key}.acts_on", symbol * acts_on, {**dims, symbol: unit}, energy,
+                    f"the virtual work {uname}*({acts_on})")
+        out.append(Input(uname, symbol, unit, unit_text, acts_on,
+                         r.boolean(raw, f"{key}.estimated"), r.string(raw, f"{key}.description", False)))
+        taken[uname], names[uname] = "input", symbol
+    return tuple(out)
+
+
+def _energies(r, raw, names, coordinates, dims):
+    r.table(raw, "energy")
+    r.keys(raw, "energy", {"kinetic", "potential", "dissipation"})
+    joule, watt = _units.parse_unit("J"), _units.parse_unit("W")
+    out = []
+    for key, expected, label, required in (("kinetic", joule, "kinetic energy", True),
+                                           ("potential", joule, "potential energy", False),
+                                           ("dissipation", watt, "Rayleigh dissipation", False)):
+        full = f"energy.{key}"
+        e = r.expression(full, _dig(raw, full), _without_inputs(names, raw), coordinates,
+                         required=required)
+        if e != 0:
+            r.dimension(full, e, dims, expected, f"the {label}")
+        out.append(e)
+    return tuple(out)
+
+
+def _without_inputs(names, raw):
+    inputs = set((raw.get("inputs") or {}).keys())
+    return {k: v for k, v in names.items() if k not in inputs}
+
+
+def _constraints(r, raw, names, coordinates, dims):
+    table = r.table(raw, "constraints", required=False)
+    allowed = _without_inputs(names, raw)
+    out = []
+    for cname, text in table.items():
+        key = f"constraints.{cname}"
+        problem = identifier_problem(cname)
+        if problem:
+            r.fail(key, problem)
+        e = r.expression(key, text, allowed)
+        if not any(e.has(c.symbol) for c in coordinates):
+            r.fail(key, "does not involve any coordinate")
+        r.dimension(key, e, dims)
+        out.append((cname, e))
+    return tuple(out)
+
+
+def _model_section(r, raw, coordinates, constraints):
+    r.table(raw, "model")
+    r.keys(raw, "model", {"independent", "measured"})
+    names = {c.name for c in coordinates}
+    independent = r.names(raw, "model.independent", names, "coordinate")
+    measured = r.names(raw, "model.measured", names, "coordinate")
+    if not independent:
+        r.fail("model.independent", "names no coordinate")
+    if not measured:
+        r.fail("model.measured", "names no coordinate")
+    if len(coordinates) - len(independent) != len(constraints):
+        r.fail("model.independent",
+               f"{len(coordinates)} coordinates with {len(constraints)} constraints leave "
+               f"{len(coordinates) - len(constraints)} independent, but {len(independent)} are listed")
+    # keep declaration order: the state follows the order coordinates are declared in
+    order = [c.name for c in coordinates]
+    if list(independent) != sorted(independent, key=order.index):
+        r.fail("model.independent", "must list coordinates in their declaration order")
+    return independent, measured
+
+
+def _references(r, raw, names, coordinates, dims):
+    definitions = {}
+    namespace = dict(names)
+    namespace["s"] = LAPLACE
+    table = r.table(raw, "definitions", required=False)
+    for dname, text in table.items():
+        key = f"definitions.{dname}"
+        _local_name(r, key, dname, namespace)
+        definitions[dname] = r.expression(key, text, namespace)
+        namespace[dname] = definitions[dname]
+    out = []
+    refs = r.table(raw, "references", required=False)
+    for rname, spec in refs.items():
+        key = f"references.{rname}"
+        problem = identifier_problem(rname)
+        if problem:
+            r.fail(key, problem)
+        if not isinstance(spec, dict):
+            r.fail(key, "must be a table")
+        kind = r.string(raw, f"{key}.kind")
+        if kind not in REFERENCE_KINDS:
+            r.fail(f"{key}.kind", f"must be one of {', '.join(REFERENCE_KINDS)}")
+        out.append(_reference(r, raw, key, rname, kind, namespace, coordinates))
+        symbol = r.string(raw, f"{key}.symbol", required=False, default="")
+        if symbol:
+            _local_name(r, f"{key}.symbol", symbol, namespace)
+            namespace[symbol] = out[-1].printed
+    return tuple(out)
+
+
+def _local_name(r, key, name, namespace):
+    """Definitions and reference symbols never reach generated code, so any
+    identifier not yet used in the reference namespace will do."""
+    if not NAME_RE.match(name) or len(name) > MAX_NAME_LENGTH or name in ("s", "diff") \
+            or name in _expr.FUNCTIONS:
+        r.fail(key, f"name {name!r} is not a usable identifier here")
+    if name in namespace:
+        r.fail(key, f"name '{name}' is already declared")
+
+
+def _reference(r, raw, key, rname, kind, namespace, coordinates):
+    common = {"kind", "printed", "erratum", "symbol"}
+    extra = {"equation": set(), "entry": {"matrix", "row", "col", "factor"},
+             "denominator": {"matrix", "rows"}, "transfer": set()}[kind]
+    r.keys(raw, key, common | extra)
+    erratum = r.string(raw, f"{key}.erratum", required=False, default=None)
+    options = {k: _dig(raw, f"{key}.{k}") for k in extra if _dig(raw, f"{key}.{k}") is not None}
+    text = _dig(raw, f"{key}.printed")
+    if kind == "transfer":
+        if not isinstance(text, dict) or not text:
+            r.fail(f"{key}.printed", "must be a table of \"output/input\" = expression")
+        printed = {}
+        for pair, etext in text.items():
+            parts = pair.split("/")
+            if len(parts) != 2:
+                r.fail(f"{key}.printed.{pair}", "key must be \"output/input\"")
+            printed[tuple(parts)] = r.expression(f"{key}.printed.{pair}", etext, namespace)
+        return Reference(rname, kind, dict(text), printed, erratum, options)
+    if kind == "equation":
+        if not isinstance(text, str) or text.count("=") != 1:
+            r.fail(f"{key}.printed", "must be one equation 'lhs = rhs'")
+        lhs, rhs = text.split("=")
+        printed = sp.Eq(r.expression(f"{key}.printed", lhs, namespace, coordinates),
+                        r.expression(f"{key}.printed", rhs, namespace, coordinates),
+                        evaluate=False)
+        return Reference(rname, kind, text, printed, erratum, options)
+    printed = r.expression(f"{key}.printed", text, namespace, coordinates)
+    if kind == "entry":
+        for k in ("matrix", "row", "col"):
+            if k not in options:
+                r.fail(f"{key}.{k}", "missing")
+        if options["matrix"] not in ("A", "B", "C", "D"):
+            r.fail(f"{key}.matrix", "must be A, B, C or D")
+        for k in ("row", "col"):
+            if isinstance(options[k], bool) or not isinstance(options[k], int) or options[k] < 1:
+                r.fail(f"{key}.{k}", "must be a positive integer (1-based, as printed)")
+        options["factor"] = r.expression(f"{key}.factor", options.get("factor", "1"), namespace)
+    if kind == "denominator":
+        if options.get("matrix") not in ("A", "B", "transfer"):
+            r.fail(f"{key}.matrix", "must be A, B or transfer")
+        rows = options.get("rows", [])
+        if not isinstance(rows, list) or not all(isinstance(i, int) and i >= 1 for i in rows):
+            r.fail(f"{key}.rows", "must be a list of positive row numbers (1-based)")
+    return Reference(rname, kind, text, printed, erratum, options)
