@@ -216,8 +216,7 @@ def _check_transfer_denominator(d, ref):
     point = complex(0, 2 * 3.141592653589793 * _SPOT_FREQUENCY_HZ)
     values = {**d.topology.values, s: point}
     a = complex(d.denominator.xreplace(values))
-    b = complex((ref.printed * q).xreplace(values)) if agrees else complex(
-        numerator.xreplace(values))
+    b = complex((numerator * q).xreplace(values))
     evidence = {
         "symbolic_difference": (f"derived denominator = ({q}) * numerator of printed D(s)"
                                 if agrees else

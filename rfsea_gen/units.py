@@ -123,7 +123,8 @@ def _unit_tokens(text: str) -> list[str]:
     while pos < len(text.rstrip()):
         match = _UNIT_TOKEN.match(text, pos)
         if match is None:
-            raise UnitError(f"unexpected character {text[pos]!r} in unit {text!r}")
+            bad = text[pos:].lstrip()[0]
+            raise UnitError(f"unexpected character {bad!r} in unit {text!r}")
         tokens.append(match.group(1) or match.group(2))
         pos = match.end()
     return tokens
@@ -214,11 +215,12 @@ def _common(sides, dims) -> Dim:
     return DIMENSIONLESS if first is None else first[2]
 
 
-def _dimensionless_args(expr, dims) -> Dim:
-    for arg in expr.args:
+def _dimensionless(pairs, where: str, dims) -> Dim:
+    """Check that every (label, expr) pair is dimensionless."""
+    for label, arg in pairs:
         dim = dimension_of(arg, dims)
         if not dim.is_dimensionless:
-            raise UnitError(f"argument {arg} of {expr.func.__name__} has dimension "
+            raise UnitError(f"{label} {arg} of {where} has dimension "
                             f"{format_dim(dim)}, expected dimensionless")
     return DIMENSIONLESS
 
@@ -259,7 +261,7 @@ def dimension_of(expr: sympy.Basic, dims: Mapping[sympy.Basic, Dim]) -> Dim:
     if isinstance(expr, sympy.Pow):
         if isinstance(expr.exp, sympy.Rational):
             return dimension_of(expr.base, dims) ** expr.exp
-        return _dimensionless_args(expr, dims)
+        return _dimensionless([("base", expr.base), ("exponent", expr.exp)], str(expr), dims)
     if isinstance(expr, sympy.Derivative):
         result = dimension_of(expr.expr, dims)
         for var, count in expr.variable_count:
@@ -271,5 +273,5 @@ def dimension_of(expr: sympy.Basic, dims: Mapping[sympy.Basic, Dim]) -> Dim:
         dimension_of(expr.args[0], dims)   # still require declared units
         return DIMENSIONLESS
     if isinstance(expr, sympy.Function):
-        return _dimensionless_args(expr, dims)
+        return _dimensionless((("argument", a) for a in expr.args), expr.func.__name__, dims)
     raise UnitError(f"cannot determine the dimension of {expr}")

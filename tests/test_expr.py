@@ -1,4 +1,5 @@
 """Tests for the restricted expression parser rfsea_gen.expr."""
+import operator
 import string
 
 import pytest
@@ -69,10 +70,12 @@ def test_misspelt_name_reports_column():
 
 
 @pytest.mark.parametrize("text, message", [
-    ("__import__('os').system('echo hi')", "unknown name '__import__' at column 1"),
+    ("__import__('os').system('echo hi')", "unexpected character \"'\" at column 12"),
+    ("__import__(os)", "unknown name '__import__' at column 1"),
     ("x.__class__", "unexpected character '.' at column 2"),
     ("x.y", "unexpected character '.' at column 2"),
-    ("lambda: 1", "unknown name 'lambda' at column 1"),
+    ("lambda: 1", "unexpected character ':' at column 7"),
+    ("lambda", "unknown name 'lambda' at column 1"),
     ('"a"', "unexpected character '\"' at column 1"),
     ("'a'", "unexpected character \"'\" at column 1"),
     ("x; y", "unexpected character ';' at column 2"),
@@ -138,7 +141,7 @@ def test_declared_function_name_can_be_a_value():
     ("x^-13", "exponent -13 is out of range"),
     ("1e999999999", "out of range"),
     ("((((((9^12)^12)^12)^12)^12)^12)", "numbers grow too large"),
-    ("((((3*x)^12)^12)^12)^12", "numbers grow too large"),
+    ("(((((3*x)^12)^12)^12)^12)^12", "numbers grow too large"),
     ("sqrt(" + "9" * 3000 + ")", "number too large to take a root of"),
     ("(" * 41 + "x" + ")" * 41, "nested more than 40 levels deep"),
     ("-" * 41 + "x", "nested more than 40 levels deep"),
@@ -242,7 +245,12 @@ def to_text(tree) -> str:
     return f"({to_text(args[0])}) {op} ({to_text(args[1])})"
 
 
+OPERATORS = {"+": operator.add, "-": operator.sub, "*": operator.mul,
+             "/": operator.truediv, "^": operator.pow}
+
+
 def to_sympy(tree):
+    """The expression a tree stands for, built with sympy operators."""
     if isinstance(tree, int):
         return sympy.Integer(tree)
     if isinstance(tree, str):
@@ -254,16 +262,13 @@ def to_sympy(tree):
     if op in FUNCTIONS:
         return check(FUNCTIONS[op](a))
     b = sympy.Integer(args[1]) if op == "^" else to_sympy(args[1])
-    if op in "/^" and a == 0 if op == "^" else op == "/" and b == 0:
+    if (op == "/" and b == 0) or (op == "^" and a == 0 and b < 0):
         raise Undefined
-    if op == "^" and b < 0 and a == 0:
-        raise Undefined
-    return check({"+": a + b, "-": a - b, "*": a * b, "/": a / b if b != 0 else None,
-                  "^": a**b}[op])
+    return check(OPERATORS[op](a, b))
 
 
 def check(value):
-    if value is None or value.has(sympy.zoo, sympy.nan, sympy.oo):
+    if value.has(sympy.zoo, sympy.nan, sympy.oo):
         raise Undefined
     return value
 

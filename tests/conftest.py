@@ -1,0 +1,36 @@
+"""Shared fixtures: the shipped topologies, derived once per session."""
+
+from pathlib import Path
+
+import pytest
+
+from rfsea_gen.lagrange import derive
+from rfsea_gen.topology import load
+
+ROOT = Path(__file__).resolve().parent.parent
+DERIVE = ROOT / "derive"
+SHIPPED = sorted(p.stem for p in DERIVE.glob("*.toml"))
+
+_cache = {}
+
+
+def derivation(name):
+    if name not in _cache:
+        _cache[name] = derive(load(DERIVE / f"{name}.toml"))
+    return _cache[name]
+
+
+@pytest.fixture(params=SHIPPED)
+def shipped(request):
+    """Each shipped topology's derivation."""
+    return derivation(request.param)
+
+
+@pytest.fixture
+def rfsea():
+    return derivation("rfsea")
+
+
+@pytest.fixture
+def twomass():
+    return derivation("rfsea_twomass")

@@ -1,0 +1,87 @@
+"""Checking the derivation against the paper's printed equations."""
+
+import json
+
+import pytest
+
+from rfsea_gen.checks import all_ok, check
+from rfsea_gen.cli import main
+from rfsea_gen.lagrange import derive
+from rfsea_gen.topology import loads
+
+from conftest import DERIVE
+
+AGREE = ["eq10", "eq12", "eq13", "alpha", "a1", "a3", "a5", "a6", "a7", "b1", "b2"]
+ERRATA = ["eq11", "a2", "a4", "a8"]
+
+
+@pytest.fixture(scope="module")
+def results(request):
+    from conftest import derivation
+    return {r.name: r for r in check(derivation("rfsea"))}
+
+
+def test_every_printed_equation_is_checked(results):
+    assert sorted(results) == sorted(AGREE + ERRATA)
+
+
+@pytest.mark.parametrize("name", AGREE)
+def test_printed_equation_agrees(results, name):
+    r = results[name]
+    assert r.status == "agrees", r.evidence
+    numeric = r.evidence.get("numeric")
+    if numeric and "relative" in numeric:
+        assert numeric["relative"] < 1e-9
+
+
+@pytest.mark.parametrize("name", ERRATA)
+def test_erratum_is_a_real_disagreement(results, name):
+    r = results[name]
+    assert r.status == "erratum"
+    assert r.evidence["numeric"]["relative"] > 1e-3
+
+
+def test_dimension_evidence(results):
+    assert not results["eq11"].evidence["dimensions"]["consistent"]
+    assert not results["a2"].evidence["dimensions"]["consistent"]
+    assert results["a4"].evidence["dimensions"]["consistent"]
+    assert results["a1"].evidence["dimensions"]["consistent"]
+
+
+def test_derived_forms_are_the_corrections(results):
+    assert results["a2"].derived == "-(B_l*M_s + B_m*M_l*N_m**2 + B_m*M_s*N_m**2)"
+    assert results["a4"].derived == "M_s*N_m"
+    assert results["a8"].derived == "J_m*N_m**2"
+    assert "K_s*x_s/N_m" in results["eq11"].derived
+
+
+def _rfsea_without(name):
+    text = (DERIVE / "rfsea.toml").read_text()
+    start = text.index(f"[references.{name}]")
+    block_end = text.index("[references.", start + 5)
+    block = text[start:block_end]
+    lines = [ln for ln in block.splitlines() if not ln.startswith("erratum")]
+    return text[:start] + "\n".join(lines) + "\n\n" + text[block_end:]
+
+
+def test_unrecorded_disagreement_fails(tmp_path, capsys):
+    path = tmp_path / "rfsea.toml"
+    path.write_text(_rfsea_without("a4"))
+    assert main(["check", str(path)]) == 1
+    assert "a4       DISAGREES" in capsys.readouterr().out
+
+
+def test_erratum_on_a_correct_equation_is_stale():
+    text = (DERIVE / "rfsea.toml").read_text().replace(
+        'printed = "K_s*M_l*N_m"', 'printed = "K_s*M_l*N_m"\nerratum = "wrongly suspected"')
+    results = {r.name: r for r in check(derive(loads(text)))}
+    assert results["a1"].status == "stale-erratum"
+    assert not all_ok(results.values())
+
+
+def test_check_json(capsys):
+    assert main(["check", str(DERIVE / "rfsea.toml"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["ok"] is True
+    assert {"name", "status", "printed", "derived", "evidence"} <= set(out["checks"][0])
+    assert {c["name"]: c["status"] for c in out["checks"]}["a8"] == "erratum"

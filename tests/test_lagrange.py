@@ -1,0 +1,261 @@
+"""The derivation against hand-derived systems and an independent integration.
+
+The reference integration does not use rfsea-gen's equations at all: it
+forms the constrained Lagrangian system with sympy.physics.mechanics'
+LagrangesMethod (all coordinates and the multipliers, with the constraints
+differentiated twice, i.e. an index-reduced DAE) and integrates it with
+scipy's solve_ivp.
+"""
+
+import numpy as np
+import pytest
+import sympy as sp
+import sympy.physics.mechanics as me
+from hypothesis import given, settings, strategies as st
+from scipy.integrate import solve_ivp
+
+from rfsea_gen.lagrange import derive
+from rfsea_gen.model import numeric_model
+from rfsea_gen.topology import loads
+
+from conftest import derivation
+
+# --------------------------------------------------------------------------- hand-derived systems
+
+MSD = """
+[topology]
+name = "msd"
+[parameters]
+m = { value = 2.0, unit = "kg" }
+b = { value = 3.0, unit = "N*s/m" }
+c = { value = 50.0, unit = "N/m" }
+[coordinates]
+z = { unit = "m" }
+[energy]
+kinetic = "1/2*m*diff(z)^2"
+potential = "1/2*c*z^2"
+dissipation = "1/2*b*diff(z)^2"
+[inputs]
+f = { unit = "N", acts_on = "z" }
+w = { unit = "N", acts_on = "z", estimated = true }
+[model]
+independent = ["z"]
+measured = ["z"]
+"""
+
+LINKED = """
+[topology]
+name = "linked"
+[parameters]
+m1 = { value = 1.0, unit = "kg" }
+m2 = { value = 3.0, unit = "kg" }
+r = { value = 0.1, unit = "m" }
+c = { value = 10.0, unit = "N/m" }
+[coordinates]
+phi = { unit = "rad" }
+z = { unit = "m" }
+[energy]
+kinetic = "1/2*m1*r^2*diff(phi)^2 + 1/2*m2*diff(z)^2"
+potential = "1/2*c*z^2"
+[constraints]
+rack = "z - r*phi"
+[inputs]
+torque = { unit = "N*m", acts_on = "phi" }
+[model]
+independent = ["phi"]
+measured = ["z"]
+"""
+
+
+def test_mass_spring_damper_is_exact():
+    d = derive(loads(MSD))
+    m, b, c = sp.symbols("m b c", positive=True)
+    assert d.mass == sp.Matrix([[m]])
+    assert d.damping == sp.Matrix([[b]])
+    assert d.stiffness == sp.Matrix([[c]])
+    assert d.forcing == sp.Matrix([[1, 1]])
+    assert d.states == ("z", "z_dot", "w")
+    assert d.A == sp.Matrix([[0, 1, 0], [-c / m, -b / m, 1 / m], [0, 0, 0]])
+    assert d.B == sp.Matrix([[0], [1 / m], [0]])
+    assert d.C == sp.Matrix([[1, 0, 0]])
+    s = sp.Symbol("s")
+    assert sp.simplify(d.transfer("z", "f") - 1 / (m * s**2 + b * s + c)) == 0
+
+
+def test_rack_and_pinion_eliminates_the_multiplier():
+    d = derive(loads(LINKED))
+    m1, m2, r, c = sp.symbols("m1 m2 r c", positive=True)
+    # reduced to phi: (m1 r^2 + m2 r^2) phi'' + c r^2 phi = torque
+    assert sp.simplify(d.mass[0, 0] - (m1 + m2) * r**2) == 0
+    assert sp.simplify(d.stiffness[0, 0] - c * r**2) == 0
+    assert d.C == sp.Matrix([[r, 0]])  # z = r phi is measured
+    (lam,) = d.multiplier_symbols
+    z_dd, z = sp.Symbol("z_ddot", real=True), sp.Symbol("z", real=True)
+    # the multiplier is the rack force: lambda = m2 z'' + c z on the model
+    phi, phid, phidd = sp.symbols("phi phi_dot phi_ddot", real=True)
+    assert sp.expand(d.multipliers[lam] - (m2 * r * phidd + c * r * phi)) == 0
+    assert not any(e.has(lam) for e in d.reduced)
+    del z_dd, z, phid
+
+
+def test_rfsea_matches_the_derivation_by_hand(rfsea):
+    J_m, M_l, M_s, N_m, K_s = sp.symbols("J_m M_l M_s N_m K_s", positive=True)
+    alpha = M_l * M_s + J_m * M_l * N_m**2 + J_m * M_s * N_m**2
+    assert sp.cancel(rfsea.A[2, 1] - K_s * M_l * N_m / alpha) == 0
+    assert sp.cancel(rfsea.A[2, 4] - N_m * M_s / alpha) == 0   # printed a4 differs
+    assert sp.cancel(rfsea.A[3, 4] - J_m * N_m**2 / alpha) == 0  # printed a8 differs
+    assert rfsea.states == ("theta_m", "x_s", "theta_m_dot", "x_s_dot", "F_ext")
+    assert rfsea.inputs == ("tau_m",) and rfsea.outputs == ("theta_m", "x_s")
+    assert rfsea.A[4, :] == sp.zeros(1, 5)
+
+
+# --------------------------------------------------------------------------- independent DAE
+
+
+def _mechanics_system(topology):
+    """Mass matrix and forcing of the full constrained system, by LagrangesMethod."""
+    t = me.dynamicsymbols._t
+    qs = [me.dynamicsymbols(c.name) for c in topology.coordinates]
+    to_time = {}
+    for c, q in zip(topology.coordinates, qs):
+        to_time.update({c.symbol: q, c.velocity: q.diff(t)})
+    N = me.ReferenceFrame("N")
+    forces = []
+    for c, q in zip(topology.coordinates, qs):
+        point = me.Point(f"P_{c.name}")
+        point.set_vel(N, q.diff(t) * N.x)
+        generalised = sum((u.symbol * sp.diff(u.acts_on, c.symbol) for u in topology.inputs),
+                          sp.S.Zero)
+        dissipative = -sp.diff(topology.dissipation, c.velocity)
+        forces.append((point, (generalised + dissipative).xreplace(to_time) * N.x))
+    lagrangian = (topology.kinetic - topology.potential).xreplace(to_time)
+    constraints = [c.xreplace(to_time) for _, c in topology.constraints]
+    lm = me.LagrangesMethod(lagrangian, qs, forcelist=forces, frame=N,
+                            hol_coneqs=constraints or None)
+    lm.form_lagranges_equations()
+    qd = [q.diff(t) for q in qs]
+    plain_q = sp.symbols(f"q0:{len(qs)}")
+    plain_qd = sp.symbols(f"qd0:{len(qs)}")
+    back = {**dict(zip(qd, plain_qd)), **dict(zip(qs, plain_q))}
+    params = [p.symbol for p in topology.parameters]
+    inputs = [u.symbol for u in topology.inputs]
+    args = (list(plain_q) + list(plain_qd), inputs, params)
+    mm = sp.lambdify(args, lm.mass_matrix_full.xreplace(back), "numpy")
+    ff = sp.lambdify(args, lm.forcing_full.xreplace(back), "numpy")
+    return mm, ff, [p.value for p in topology.parameters]
+
+
+def _signals(names, rng):
+    """Random smooth input signals: a few sinusoids each, physically scaled."""
+    scale = {"tau_m": 0.05, "F_ext": 50.0}
+    spec = {n: (scale.get(n, 1.0) * rng.uniform(0.3, 1.0, 3), rng.uniform(1, 40, 3) * 2 * np.pi,
+                rng.uniform(0, 2 * np.pi, 3)) for n in names}
+
+    def u(t):
+        return np.array([np.sum(a * np.sin(w * t + p)) for a, w, p in spec.values()])
+    return u
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_state_space_reproduces_the_constrained_lagrangian_system(shipped, seed):
+    d = shipped
+    top = d.topology
+    model = numeric_model(d)
+    mm, ff, params = _mechanics_system(top)
+    u = _signals([i.name for i in top.inputs], np.random.default_rng(seed))
+    n_all, n = len(top.coordinates), model.n_dof
+
+    def dae(t, y):
+        z = np.linalg.solve(mm(y, u(t), params), np.asarray(ff(y, u(t), params), float).ravel())
+        return z[: 2 * n_all]  # [q', q''] of all coordinates; the rest are multipliers
+
+    known = [j for j, i in enumerate(top.inputs) if not i.estimated]
+    estimated = [j for j, i in enumerate(top.inputs) if i.estimated]
+
+    def reduced(t, x):
+        ut = u(t)
+        A, B = model.A[: 2 * n], model.B[: 2 * n]
+        return A[:, : 2 * n] @ x + A[:, 2 * n:] @ ut[estimated] + B @ ut[known]
+
+    span, t_eval = (0.0, 0.4), np.linspace(0, 0.4, 401)
+    tight = dict(method="DOP853", rtol=1e-12, atol=1e-18, t_eval=t_eval)
+    ref = solve_ivp(dae, span, np.zeros(2 * n_all), **tight)
+    got = solve_ivp(reduced, span, np.zeros(2 * n), **tight)
+    assert ref.success and got.success
+    coordinates = model.embedding @ got.y[:n]
+    for i, c in enumerate(top.coordinates):
+        scale = np.max(np.abs(ref.y[i]))
+        assert scale > 0
+        error = np.max(np.abs(coordinates[i] - ref.y[i])) / scale
+        assert error < 1e-8, f"{top.name}: {c.name} relative error {error:.2e}"
+
+
+# --------------------------------------------------------------------------- transfer matrix
+
+
+def test_transfer_matrix_equals_state_space_resolvent(shipped):
+    d = shipped
+    model = numeric_model(d)
+    s = sp.Symbol("s")
+    n = model.n_dof
+    estimated = [j for j, i in enumerate(d.topology.inputs) if i.estimated]
+    known = [j for j, i in enumerate(d.topology.inputs) if not i.estimated]
+    inputs = np.zeros((2 * n, len(d.all_inputs)))
+    inputs[:, known] = model.B[: 2 * n]
+    inputs[:, estimated] = model.A[: 2 * n, 2 * n:]
+    outputs = np.hstack([model.embedding, np.zeros_like(model.embedding)])
+    entries = sp.lambdify(s, (d.numerators / d.denominator).xreplace(d.topology.values), "numpy")
+    # beyond a few hundred Hz the dense resolvent itself loses digits (A spans
+    # 1e-4 to 1e6), so the comparison stops at 200 Hz
+    for f in np.logspace(-1, 2.3, 60):
+        sv = 2j * np.pi * f
+        independent = np.linalg.solve(sv * np.eye(2 * n) - model.A[: 2 * n, : 2 * n], inputs)
+        resolvent = outputs @ independent
+        # a dependent coordinate (x_l = x_s + theta_m/N_m) can be a difference
+        # of nearly equal terms; measure errors against the terms' size
+        scale = np.abs(outputs) @ np.abs(independent)
+        for got in (np.asarray(entries(sv), complex), model.transfer(sv)[0]):
+            assert np.all(np.abs(got - resolvent) <= 1e-8 * scale), f"{f:.3g} Hz"
+
+
+def test_symbolic_and_numeric_elimination_agree(shipped):
+    model = numeric_model(shipped)
+    n = model.n_dof
+    solved = np.linalg.solve(model.mass, np.hstack([-model.stiffness, -model.damping]))
+    np.testing.assert_allclose(model.A[n:2 * n, :2 * n], solved, rtol=1e-12,
+                               atol=1e-12 * np.abs(solved).max())
+
+
+# --------------------------------------------------------------------------- properties
+
+positive = st.floats(min_value=0.05, max_value=20.0, allow_nan=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(positive, min_size=8, max_size=8), st.integers(0, 2**31 - 1))
+def test_random_parameters_passive_system_dissipates(factors, seed):
+    d = derivation("rfsea")
+    values = {p.symbol: p.value * f for p, f in zip(d.topology.parameters, factors)}
+    model = numeric_model(d, values)
+    n = model.n_dof
+    rng = np.random.default_rng(seed)
+    q, qd = rng.normal(size=n), rng.normal(size=n)
+    qdd = model.second_order_rhs(q, qd, np.zeros(len(d.all_inputs)))
+    # d/dt (T + V) = -qd' C qd <= 0 along the unforced motion
+    power = qd @ model.mass @ qdd + qd @ model.stiffness @ q
+    np.testing.assert_allclose(power, -qd @ model.damping @ qd,
+                               rtol=1e-7, atol=1e-9 * abs(qd @ model.damping @ qd))
+    assert power <= 1e-9 * abs(qd @ model.damping @ qd)
+    # the symbolic state space at these values equals numeric elimination
+    x = np.concatenate([q, qd, [0.0]])
+    np.testing.assert_allclose(model.A @ x, np.concatenate([qd, qdd, [0.0]]), rtol=1e-8,
+                               atol=1e-8 * np.abs(qdd).max())
+
+
+def test_two_mass_file_is_the_unlumped_limit(rfsea, twomass):
+    M_s, B_s = sp.symbols("M_s B_s", positive=True)
+    limit = {M_s: 0, B_s: 0}
+    for name in ("A", "B", "C", "D"):
+        lumped, unlumped = getattr(twomass, name), getattr(rfsea, name).xreplace(limit)
+        assert (lumped - unlumped).applyfunc(sp.cancel) == sp.zeros(*lumped.shape), name
+    assert sp.cancel(twomass.denominator / rfsea.denominator.xreplace(limit)).is_number

@@ -1,0 +1,152 @@
+"""Topology files: what is accepted, and a located one-line error for the rest."""
+
+import subprocess
+import sys
+
+import pytest
+import sympy as sp
+
+from rfsea_gen.cli import main
+from rfsea_gen.lagrange import derive
+from rfsea_gen.topology import TopologyError, identifier_problem, load, loads
+
+from conftest import DERIVE, SHIPPED
+
+RFSEA = (DERIVE / "rfsea.toml").read_text()
+
+
+def _replace(old, new, text=RFSEA):
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+def _error(text):
+    with pytest.raises(TopologyError) as info:
+        derive(loads(text, "bad.toml"))
+    return info.value
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_files_load(name):
+    top = load(DERIVE / f"{name}.toml")
+    assert top.name == name
+    assert {c.name for c in top.coordinates} == {"theta_m", "x_s", "x_l"}
+    assert [u.name for u in top.inputs] == ["tau_m", "F_ext"]
+    assert [u.name for u in top.inputs if u.estimated] == ["F_ext"]
+
+
+def test_parameters_carry_value_unit_and_description():
+    top = load(DERIVE / "rfsea.toml")
+    values = {p.name: p.value for p in top.parameters}
+    assert values == {"J_m": 0.64e-5, "B_m": 0.6e-4, "M_l": 22.0, "B_l": 200.0, "M_s": 10.0,
+                      "B_s": 100.0, "K_s": 141350.0, "N_m": 7854.0}
+    assert all(p.description for p in top.parameters)
+
+
+BAD = [
+    # (what, mutation, expected key, expected words)
+    ("toml syntax", ("[model]", "[model"), "toml", "syntax error"),
+    ("undeclared symbol", ("1/2*K_s*x_s^2", "1/2*K_x*x_s^2"), "energy.potential", "unknown name 'K_x'"),
+    ("sympy name trap", ("1/2*K_s*x_s^2", "1/2*K_s*x_s^2 + E"), "energy.potential", "unknown name 'E'"),
+    ("xor trap becomes power", ("1/2*K_s*x_s^2", "1/2*K_s*x_s^3"), "energy.potential", "dimension"),
+    ("missing value", ('M_l = { value = 22.0,    unit = "kg",', 'M_l = { unit = "kg",'),
+     "parameters.M_l.value", "missing"),
+    ("nan value", ("value = 22.0,", "value = nan,"), "parameters.M_l.value", "finite"),
+    ("inf value", ("value = 22.0,", "value = inf,"), "parameters.M_l.value", "finite"),
+    ("string value", ("value = 22.0,", 'value = "22",'), "parameters.M_l.value", "number"),
+    ("negative mass", ("value = 22.0,", "value = -22.0,"), "parameters.M_l.value", "positive"),
+    ("zero stiffness", ("value = 141350.0,", "value = 0.0,"), "parameters.K_s.value", "positive"),
+    ("nonlinear constraint", ('screw = "x_s - x_l + theta_m/N_m"', 'screw = "x_s - x_l^2*N_m + theta_m/N_m"'),
+     "constraints", "nonlinearly"),
+    ("constraint without dependent", ('screw = "x_s - x_l + theta_m/N_m"', 'screw = "x_s + theta_m/N_m"'),
+     "constraints", "singular"),
+    ("inconsistent constraint units", ('screw = "x_s - x_l + theta_m/N_m"', 'screw = "x_s - x_l + theta_m"'),
+     "constraints.screw", "inconsistent units"),
+    ("singular mass matrix", ("1/2*M_l*diff(x_l)^2 + 1/2*M_s*diff(x_s)^2 + 1/2*J_m*diff(theta_m)^2",
+                              "1/2*M_l*diff(x_l)^2"), "energy.kinetic", "singular"),
+    ("kinetic energy units", ("1/2*M_l*diff(x_l)^2 +", "1/2*M_l*x_l^2 +"), "energy.kinetic", "dimension"),
+    ("estimated input acts on nothing", ('acts_on = "x_l", estimated', 'acts_on = "0*x_l", estimated'),
+     "inputs.F_ext.acts_on", "coordinate"),
+    ("work has wrong units", ('acts_on = "x_l", estimated', 'acts_on = "theta_m", estimated'),
+     "inputs.F_ext.acts_on", "dimension"),
+    ("code injection", ("1/2*K_s*x_s^2", "__import__('os').system('touch /tmp/pwned')"),
+     "energy.potential", ""),
+    ("attribute access", ("1/2*K_s*x_s^2", "K_s.__class__"), "energy.potential", ""),
+    ("unknown key", ("[model]", "[model]\nindependant = []"), "model.independant", "unknown key"),
+    ("unknown section", ("[model]", "[modle]\n[model]"), "modle", "unknown key"),
+    ("reserved name", ("theta_m = { unit", "int = { unit = \"rad\" }\ntheta_m = { unit"),
+     "coordinates.int", "reserved"),
+    ("bad identifier", ("theta_m = { unit", "\"x; system(1)\" = { unit = \"rad\" }\ntheta_m = { unit"),
+     "coordinates.x; system(1)", "identifier"),
+    ("duplicate name", ("theta_m = { unit", "K_s = { unit = \"rad\" }\ntheta_m = { unit"),
+     "coordinates.K_s", "already declared"),
+    ("undeclared independent", ('independent = ["theta_m", "x_s"]', 'independent = ["theta_m", "x_q"]'),
+     "model.independent", "not a declared"),
+    ("wrong count of independent", ('independent = ["theta_m", "x_s"]', 'independent = ["theta_m"]'),
+     "model.independent", "independent"),
+    ("origin not an equilibrium", ("1/2*K_s*x_s^2", "1/2*K_s*x_s^2 + K_s*x_s/N_m"), "energy.potential",
+     "equilibrium"),
+]
+
+
+@pytest.mark.parametrize("what, mutation, key, words", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_is_located(what, mutation, key, words):
+    err = _error(_replace(*mutation))
+    assert err.path == "bad.toml"
+    assert err.key == key, str(err)
+    assert words in err.message, str(err)
+    assert "\n" not in str(err)
+
+
+@pytest.mark.parametrize("what, mutation, key, words", BAD[:6], ids=[b[0] for b in BAD[:6]])
+def test_cli_reports_bad_input_with_status_2(tmp_path, capsys, what, mutation, key, words):
+    path = tmp_path / "bad.toml"
+    path.write_text(_replace(*mutation))
+    assert main(["ss", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    line = captured.err.strip()
+    assert line.startswith(f"rfsea-gen: error: {path}: {key}:")
+    assert "\n" not in line and "Traceback" not in line
+
+
+def test_injection_runs_nothing(tmp_path):
+    marker = tmp_path / "pwned"
+    path = tmp_path / "evil.toml"
+    path.write_text(_replace("1/2*K_s*x_s^2", f"__import__('os').system('touch {marker}')"))
+    proc = subprocess.run([sys.executable, "-m", "rfsea_gen.cli", "ss", str(path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
+    assert not marker.exists()
+
+
+def test_missing_file_is_an_error(tmp_path, capsys):
+    assert main(["ss", str(tmp_path / "nope.toml")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+
+
+def test_sympy_namespace_names_are_plain_symbols_when_declared():
+    text = _replace('B_s = { value = 100.0,', 'Q = { value = 1.0, unit = "1" }\nB_s = { value = 100.0,')
+    text = _replace("1/2*K_s*x_s^2", "1/2*K_s*Q*x_s^2", text)
+    top = loads(text)
+    q = next(p.symbol for p in top.parameters if p.name == "Q")
+    assert isinstance(q, sp.Symbol) and top.potential.has(q)
+
+
+@pytest.mark.parametrize("name, ok", [
+    ("theta_m", True), ("x1", True), ("for", False), ("static", False), ("lambda", False),
+    ("_x", False), ("x_dot", False), ("lambda_screw", False), ("1x", False), ("x-y", False),
+    ("s", False), ("a" * 40, False), ("x\n", False), ("x'", False), ("x/*", False),
+])
+def test_identifiers(name, ok):
+    assert (identifier_problem(name) is None) is ok
+
+
+def test_overridden_values_are_validated():
+    top = load(DERIVE / "rfsea.toml")
+    assert top.with_values({"M_l": 30.0}).values[sp.Symbol("M_l", positive=True)] == 30.0
+    with pytest.raises(TopologyError, match="parameters.M_l.value: must be positive"):
+        top.with_values({"M_l": -1.0})
+    with pytest.raises(TopologyError, match="parameters.M_q: no such parameter"):
+        top.with_values({"M_q": 1.0})
