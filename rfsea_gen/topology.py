@@ -30,6 +30,7 @@ __all__ = [
     "Coordinate",
     "Input",
     "Reference",
+    "ObserverSpec",
     "Topology",
     "load",
     "loads",
@@ -132,6 +133,28 @@ class Reference:
 
 
 @dataclass(frozen=True)
+class ObserverSpec:
+    """Observer design settings (the file's ``[observer]`` section, with defaults).
+
+    ``sensor_steps`` maps each measured coordinate to its quantisation step;
+    ``random_walk`` maps each estimated input to the intensity of the random
+    walk that models it (unit^2/s); ``input_noise`` maps known inputs to the
+    intensity of white noise on them (unit^2*s). ``process`` (continuous,
+    states x states) and ``measurement`` (discrete, outputs x outputs)
+    replace the covariances built from those when given.
+    """
+
+    sample_time: float = 1e-3
+    q_order: int = 2
+    q_cutoff_hz: float = 25.0
+    sensor_steps: Mapping[str, float] = field(default_factory=dict)
+    random_walk: Mapping[str, float] = field(default_factory=dict)
+    input_noise: Mapping[str, float] = field(default_factory=dict)
+    process: tuple | None = None
+    measurement: tuple | None = None
+
+
+@dataclass(frozen=True)
 class Topology:
     """A validated topology: symbols, parsed expressions, parameter values."""
 
@@ -149,7 +172,7 @@ class Topology:
     independent: tuple[str, ...]
     measured: tuple[str, ...]
     references: tuple[Reference, ...]
-    observer: Mapping[str, Any]
+    observer: ObserverSpec | None
     source_sha256: str
     raw: Mapping[str, Any] = field(repr=False)
 
@@ -395,7 +418,8 @@ def _toml_type(value):
 def _build(path, raw, sha256) -> Topology:
     r = _Reader(path)
     r.keys(raw, None, TOP_KEYS)
-    r.keys(raw, "topology", {"name", "description", "assumptions"}) if "topology" in raw else None
+    r.table(raw, "topology")
+    r.keys(raw, "topology", {"name", "description", "assumptions"})
     name = r.string(raw, "topology.name")
     r.identifier("topology.name", name, {})
     assumptions = _dig(raw, "topology.assumptions") or []
@@ -418,7 +442,7 @@ def _build(path, raw, sha256) -> Topology:
 
     dims.update({u.symbol: u.unit for u in inputs})
     references = _references(r, raw, names, coordinates, dims)
-    observer = r.table(raw, "observer", required=False)
+    observer = _observer(r, raw, coordinates, inputs, measured)
     return Topology(
         path=str(path), name=name, description=r.string(raw, "topology.description", False),
         assumptions=tuple(assumptions), parameters=parameters, coordinates=coordinates,
@@ -646,3 +670,111 @@ def _reference(r, raw, key, rname, kind, namespace, coordinates):
         if not isinstance(rows, list) or not all(isinstance(i, int) and i >= 1 for i in rows):
             r.fail(f"{key}.rows", "must be a list of positive row numbers (1-based)")
     return Reference(rname, kind, text, printed, erratum, options)
+
+
+def _observer(r, raw, coordinates, inputs, measured):
+    """The ``[observer]`` section: sample time, Q filter, sensors, noise model."""
+    base = "observer"
+    if not r.table(raw, base, required=False):
+        return None  # the derivation needs none; observer design says so if asked
+    r.keys(raw, base, {"sample_time", "q_filter", "sensors", "noise"})
+    sample_time = r.number(raw, f"{base}.sample_time", required=False)
+    sample_time = 1e-3 if sample_time is None else sample_time
+    if sample_time <= 0:
+        r.fail(f"{base}.sample_time", f"must be positive (got {sample_time:g} s)")
+    if r.table(raw, f"{base}.q_filter", required=False):
+        r.keys(raw, f"{base}.q_filter", {"order", "cutoff_hz"})
+    order = _dig(raw, f"{base}.q_filter.order")
+    order = 2 if order is None else order
+    if isinstance(order, bool) or not isinstance(order, int) or not 1 <= order <= 8:
+        r.fail(f"{base}.q_filter.order", "must be an integer from 1 to 8")
+    cutoff = r.number(raw, f"{base}.q_filter.cutoff_hz", required=False)
+    cutoff = 25.0 if cutoff is None else cutoff
+    if cutoff <= 0:
+        r.fail(f"{base}.q_filter.cutoff_hz", f"must be positive (got {cutoff:g})")
+    if cutoff >= 0.5 / sample_time:
+        r.fail(f"{base}.q_filter.cutoff_hz", f"{cutoff:g} Hz is not below the Nyquist "
+                                             f"frequency {0.5 / sample_time:g} Hz")
+    steps = _sensors(r, raw, f"{base}.sensors", coordinates, measured)
+    if r.table(raw, f"{base}.noise", required=False):
+        r.keys(raw, f"{base}.noise", {"random_walk", "input", "process", "measurement"})
+    estimated = [u.name for u in inputs if u.estimated]
+    known = [u.name for u in inputs if not u.estimated]
+    walk = _intensities(r, raw, f"{base}.noise.random_walk", estimated, "estimated input")
+    for name in estimated:
+        walk.setdefault(name, None)
+    inputs_noise = _intensities(r, raw, f"{base}.noise.input", known, "known input")
+    process = _matrix(r, raw, f"{base}.noise.process")
+    measurement = _matrix(r, raw, f"{base}.noise.measurement")
+    missing = [n for n, v in walk.items() if v is None]
+    if missing and process is None:
+        r.fail(f"{base}.noise.random_walk", f"give the random-walk intensity of {missing[0]} "
+                                           "(how fast it may change, unit^2/s) or an explicit "
+                                           "process covariance")
+    return ObserverSpec(sample_time=sample_time, q_order=order, q_cutoff_hz=cutoff,
+                        sensor_steps=steps, random_walk={k: v for k, v in walk.items()
+                                                         if v is not None},
+                        input_noise=inputs_noise, process=process, measurement=measurement)
+
+
+def _sensors(r, raw, key, coordinates, measured):
+    """Quantisation step of each measured coordinate's sensor."""
+    table = r.table(raw, key, required=False)
+    names = {c.name for c in coordinates}
+    steps = {}
+    for name, spec in table.items():
+        where = f"{key}.{name}"
+        if name not in names:
+            r.fail(where, "is not a declared coordinate")
+        if name not in measured:
+            r.fail(where, "is not a measured coordinate")
+        if not isinstance(spec, dict):
+            r.fail(where, "must be a table with step, or range with counts or bits")
+        r.keys(raw, where, {"step", "range", "counts", "bits", "description"})
+        step = r.number(raw, f"{where}.step", required=False)
+        if step is None:
+            span = r.number(raw, f"{where}.range")
+            counts = _dig(raw, f"{where}.counts")
+            bits = _dig(raw, f"{where}.bits")
+            if (counts is None) == (bits is None):
+                r.fail(where, "give step, or range with exactly one of counts and bits")
+            value, label = (counts, "counts") if counts is not None else (bits, "bits")
+            limit = 2**40 if label == "counts" else 40
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= limit:
+                r.fail(f"{where}.{label}", f"must be a positive integer up to {limit}")
+            step = span / (value if label == "counts" else 2**value)
+        if not step > 0:
+            r.fail(where, f"the quantisation step must be positive (got {step:g})")
+        steps[name] = step
+    for name in measured:
+        if name not in steps:
+            r.fail(f"{key}.{name}", "missing: every measured coordinate needs its sensor's "
+                                    "resolution (step, or range with counts or bits)")
+    return steps
+
+
+def _intensities(r, raw, key, allowed, what):
+    table = r.table(raw, key, required=False)
+    out = {}
+    for name in table:
+        if name not in allowed:
+            r.fail(f"{key}.{name}", f"is not a {what}")
+        value = r.number(raw, f"{key}.{name}")
+        if value < 0:
+            r.fail(f"{key}.{name}", f"a noise intensity cannot be negative (got {value:g})")
+        out[name] = value
+    return out
+
+
+def _matrix(r, raw, key):
+    value = _dig(raw, key)
+    if value is None:
+        return None
+    if (not isinstance(value, list) or not value
+            or not all(isinstance(row, list) and len(row) == len(value) for row in value)):
+        r.fail(key, "must be a square array of arrays of numbers")
+    for i, row in enumerate(value):
+        for j, v in enumerate(row):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                r.fail(f"{key}[{i}][{j}]", "must be a finite number")
+    return tuple(tuple(float(v) for v in row) for row in value)

@@ -1,0 +1,324 @@
+"""External-force observers: the model-inverse EFO and the steady-state Kalman filter.
+
+Both are designed from a numeric :class:`~rfsea_gen.model.Model` and the
+topology's observer settings, for any topology.
+
+EFO (the paper's (14)-(15))
+    The reduced equations ``Z(s) q = F_k u_k + F_e u_e`` with
+    ``Z(s) = M s^2 + C s + K`` are combined with a left annihilator ``W`` of
+    the known-input columns, so that ``u_e = T Z(s) q`` with
+    ``T = (W F_e)^+ W`` needs only measured signals (for the RFSEA this is
+    ``F_ext = P_l^-1 x_l + P_s^-1 x_s``). ``q`` follows from the measured
+    coordinates; the improper operator is made proper by the Q filter
+    ``w_c^n / (s + w_c)^n``. Each measured signal runs through one copy of
+    the Q filter whose states are the filtered signal and its derivatives;
+    the estimate is a fixed combination of them.
+
+    Discretisation: Tustin (bilinear). It maps the stable filter to a stable
+    one and keeps the DC gain exactly; it does not alias the differentiating
+    numerator, and at 25 Hz against 1 kHz its frequency warping is below
+    0.3 %. Impulse invariance would scale the gain by the sample time and
+    alias the inverse-plant term; zero-order hold assumes staircase inputs,
+    which sampled positions are not, and adds half a sample of lag. The DC
+    gain of the discrete EFO is checked against the continuous one.
+
+Kalman filter (the paper's (35)-(37))
+    The augmented model is discretised exactly with a zero-order hold on the
+    inputs; continuous process noise is discretised exactly by Van Loan's
+    method (as MATLAB's ``kalmd``). The gain comes from the discrete
+    algebraic Riccati equation. The generated filter uses the *filtered*
+    (current-estimate) gain ``M = P C' (C P C' + R)^-1``:
+    ``update`` forms ``x[k|k] = x[k|k-1] + M (y[k] - C x[k|k-1])`` and
+    ``predict`` forms ``x[k+1|k] = Ad x[k|k] + Bd u[k]``. The predictor gain
+    that ``control.dlqe`` returns is ``Ad M``.
+    Default covariances come from the sensors (a quantiser of step ``q`` has
+    variance ``q^2/12``) and from the stated noise model (each estimated input
+    a random walk; white noise on the known inputs). The covariances printed
+    in the paper, (36)-(37), cannot be read reliably and, read literally,
+    give a useless filter; they are not used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import comb
+
+import numpy as np
+import scipy.linalg as la
+
+from .model import Model
+from .topology import ObserverSpec, Topology, TopologyError
+
+__all__ = [
+    "KalmanDesign", "EFODesign", "Designs", "design", "design_kalman", "design_efo",
+    "zoh", "van_loan", "tustin", "POLE_MARGIN",
+]
+
+#: Observer poles must lie inside a circle of radius 1 - POLE_MARGIN.
+POLE_MARGIN = 1e-6
+
+
+@dataclass(frozen=True)
+class KalmanDesign:
+    """Steady-state Kalman filter in filtered (current-estimate) form."""
+
+    sample_time: float
+    Ad: np.ndarray
+    Bd: np.ndarray
+    C: np.ndarray
+    Qd: np.ndarray
+    R: np.ndarray
+    P: np.ndarray          # a-priori (predicted) error covariance
+    M: np.ndarray          # filtered gain
+    poles: np.ndarray      # eigenvalues of Ad (I - M C)
+
+    @property
+    def predictor_gain(self) -> np.ndarray:
+        return self.Ad @ self.M
+
+
+@dataclass(frozen=True)
+class EFODesign:
+    """Model-inverse external-force observer with a Q filter, discretised by Tustin.
+
+    One filter ``xi[k+1] = Af xi[k] + bf y_j[k]`` per measured signal ``j``,
+    and ``u_e[k] = sum_j G[:, j, :] @ xi_j[k] + H[:, j] * y_j[k]``.
+    """
+
+    sample_time: float
+    order: int
+    cutoff_hz: float
+    operator: np.ndarray   # (3, n_estimated, n_measured): s^0, s^1, s^2 coefficients
+    Af: np.ndarray
+    bf: np.ndarray
+    G: np.ndarray          # (n_estimated, n_measured, order)
+    H: np.ndarray          # (n_estimated, n_measured)
+    dc_gain: np.ndarray    # continuous DC gain, (n_estimated, n_measured)
+    poles: np.ndarray
+
+
+@dataclass(frozen=True)
+class Designs:
+    """Both observers of one model."""
+
+    model: Model
+    spec: ObserverSpec
+    kalman: KalmanDesign
+    efo: EFODesign
+
+
+def design(topology: Topology, model: Model) -> Designs:
+    """Design both observers from a topology's ``[observer]`` section.
+
+    Raises
+    ------
+    TopologyError
+        With the key of the setting that makes the design impossible.
+    """
+    spec = topology.observer
+    if spec is None:
+        raise TopologyError(topology.path, "observer", "missing section: observer design needs "
+                            "the sample time, the sensors and the noise model")
+    fail = _failer(topology)
+    _check_sample_time(model, spec, fail)
+    return Designs(model, spec, design_kalman(model, spec, fail), design_efo(model, spec, fail))
+
+
+def _failer(topology):
+    def fail(key, message):
+        raise TopologyError(topology.path, key, message)
+    return fail
+
+
+def _check_sample_time(model, spec, fail):
+    n = model.n_dof
+    eig = np.linalg.eigvals(model.A[: 2 * n, : 2 * n])
+    fastest = float(np.max(np.abs(eig)))
+    if fastest * spec.sample_time >= np.pi / 2:
+        fail("observer.sample_time", f"{spec.sample_time:g} s is too slow for the model's "
+                                     f"fastest mode ({fastest / (2 * np.pi):.4g} Hz): sample at "
+                                     f"least {4 * fastest / (2 * np.pi):.4g} Hz")
+
+
+# --------------------------------------------------------------------------- discretisation
+
+
+def zoh(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation with a zero-order hold on the inputs: ``(Ad, Bd)``."""
+    n, m = B.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = A, B
+    E = la.expm(block * T)
+    return E[:n, :n], E[:n, n:]
+
+
+def van_loan(A: np.ndarray, W: np.ndarray, T: float) -> np.ndarray:
+    """Exact discrete covariance of continuous white process noise of intensity ``W``."""
+    n = A.shape[0]
+    block = np.zeros((2 * n, 2 * n))
+    block[:n, :n], block[:n, n:], block[n:, n:] = -A, W, A.T
+    E = la.expm(block * T)
+    Qd = E[n:, n:].T @ E[:n, n:]
+    return (Qd + Qd.T) / 2
+
+
+def tustin(A, B, C, D, T):
+    """Bilinear (Tustin) discretisation, in the form that keeps the state scale."""
+    n = A.shape[0]
+    left = np.eye(n) - A * T / 2
+    Ad = np.linalg.solve(left, np.eye(n) + A * T / 2)
+    Bd = np.linalg.solve(left, B) * T
+    Cd = C @ np.linalg.inv(left)
+    Dd = D + Cd @ B * T / 2
+    return Ad, Bd, Cd, Dd
+
+
+# --------------------------------------------------------------------------- Kalman filter
+
+
+def _covariances(model: Model, spec: ObserverSpec, fail):
+    n_x = model.A.shape[0]
+    if spec.process is not None:
+        W = np.array(spec.process)
+        if W.shape != (n_x, n_x):
+            fail("observer.noise.process", f"must be {n_x}x{n_x} (the states "
+                                           f"{', '.join(model.states)})")
+    else:
+        W = np.zeros((n_x, n_x))
+        n_e = len(model.estimated)
+        for k, name in enumerate(model.estimated):
+            W[n_x - n_e + k, n_x - n_e + k] = spec.random_walk[name]
+        for j, name in enumerate(model.inputs):
+            q = spec.input_noise.get(name, 0.0)
+            W += q * np.outer(model.B[:, j], model.B[:, j])
+    if spec.measurement is not None:
+        R = np.array(spec.measurement)
+        if R.shape != (len(model.outputs),) * 2:
+            fail("observer.noise.measurement", f"must be {len(model.outputs)}x"
+                                               f"{len(model.outputs)} (the outputs)")
+    else:
+        R = np.diag([spec.sensor_steps[name] ** 2 / 12 for name in model.outputs])
+    _check_covariance(W, "observer.noise.process", "positive semidefinite", 0.0, fail)
+    _check_covariance(R, "observer.noise.measurement", "positive definite", None, fail)
+    return W, R
+
+
+def _check_covariance(X, key, what, floor, fail):
+    if not np.allclose(X, X.T, rtol=1e-12, atol=0):
+        fail(key, "covariance must be symmetric")
+    eig = np.linalg.eigvalsh(X)
+    scale = max(abs(eig).max(), 1e-300)
+    if (floor is None and eig.min() <= 1e-14 * scale) or eig.min() < -1e-12 * scale:
+        fail(key, f"covariance is not {what} (smallest eigenvalue {eig.min():.3g})")
+
+
+def _undetectable_mode(Ad, C, states):
+    """Name of a mode that is not stable and not seen by C, or None."""
+    eig, vec = np.linalg.eig(Ad)
+    n = Ad.shape[0]
+    for lam, v in zip(eig, vec.T):
+        if abs(lam) < 1 - 1e-9:
+            continue
+        pbh = np.vstack([lam * np.eye(n) - Ad, C])
+        s = np.linalg.svd(pbh, compute_uv=False)
+        if s[-1] <= 1e-9 * s[0]:
+            dominant = states[int(np.argmax(np.abs(v)))]
+            return f"the mode at z = {lam.real:.6g}{lam.imag:+.3g}j (mostly {dominant})"
+    return None
+
+
+def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
+    """Steady-state Kalman filter for the augmented model at ``spec.sample_time``."""
+    T = spec.sample_time
+    Ad, Bd = zoh(model.A, model.B, T)
+    W, R = _covariances(model, spec, fail)
+    Qd = van_loan(model.A, W, T)
+    C = model.C
+    mode = _undetectable_mode(Ad, C, model.states)
+    if mode:
+        fail("model.measured", f"the model is not detectable from ({', '.join(model.outputs)}): "
+                               f"{mode} is invisible")
+    try:
+        P = la.solve_discrete_are(Ad.T, C.T, Qd, R)
+    except (np.linalg.LinAlgError, ValueError) as err:
+        fail("observer.noise", f"the Riccati equation has no stabilising solution ({err}); "
+                               "every unstable or marginal mode needs process noise")
+    P = (P + P.T) / 2
+    M = P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
+    poles = np.linalg.eigvals(Ad @ (np.eye(len(Ad)) - M @ C))
+    radius = float(np.max(np.abs(poles)))
+    if not np.all(np.isfinite(P)) or radius >= 1 - POLE_MARGIN:
+        fail("observer.noise", f"the Kalman filter's slowest pole has |z| = {radius:.9f}, "
+                               f"not inside 1 - {POLE_MARGIN:g}: raise the process noise")
+    return KalmanDesign(T, Ad, Bd, C, Qd, R, P, M, poles)
+
+
+# --------------------------------------------------------------------------- EFO
+
+
+def _left_annihilator(F_known, n):
+    """Rows spanning the left null space of the known-input columns."""
+    if F_known.shape[1] == 0:
+        return np.eye(n)
+    u, s, _ = np.linalg.svd(F_known)
+    rank = int(np.sum(s > 1e-12 * max(s.max(), 1e-300)))
+    return u[:, rank:].T
+
+
+def _inverse_operator(model: Model, fail):
+    """Coefficients of u_e = sum_k P_k s^k y, k = 0, 1, 2."""
+    known = [model.all_inputs.index(n) for n in model.inputs]
+    estimated = [model.all_inputs.index(n) for n in model.estimated]
+    n = model.n_dof
+    W = _left_annihilator(model.forcing[:, known], n)
+    WF = W @ model.forcing[:, estimated]
+    if WF.size == 0 or np.linalg.matrix_rank(WF) < len(estimated):
+        fail("inputs", "the EFO needs an equation that contains the estimated inputs but "
+                       "not the known ones; this topology has none")
+    T = np.linalg.pinv(WF) @ W
+    rows = [model.coordinates.index(name) for name in model.outputs]
+    Cq = model.embedding[rows]
+    if np.linalg.matrix_rank(Cq) < n:
+        fail("model.measured", "the EFO needs the measured coordinates to determine "
+                               f"({', '.join(model.coordinates[i] for i in range(n))}); "
+                               "they do not")
+    Cq_inv = np.linalg.pinv(Cq)
+    return np.array([T @ K @ Cq_inv for K in (model.stiffness, model.damping, model.mass)])
+
+
+def _q_filter(order, wc):
+    """Q(s) = wc^n/(s+wc)^n with states [y_f, y_f', ...]; outputs y_f ... y_f^(n)."""
+    A = np.zeros((order, order))
+    A[:-1, 1:] = np.eye(order - 1)
+    A[-1, :] = [-comb(order, k) * wc ** (order - k) for k in range(order)]
+    b = np.zeros((order, 1))
+    b[-1, 0] = wc**order
+    C = np.vstack([np.eye(order), A[-1:, :]])
+    D = np.zeros((order + 1, 1))
+    D[-1, 0] = wc**order
+    return A, b, C, D
+
+
+def design_efo(model: Model, spec: ObserverSpec, fail) -> EFODesign:
+    """Model-inverse EFO, Q-filtered and discretised by Tustin."""
+    operator = _inverse_operator(model, fail)
+    degree = max(k for k in range(3) if np.any(operator[k] != 0))
+    if spec.q_order < degree:
+        fail("observer.q_filter.order", f"a Q filter of order {spec.q_order} leaves the EFO "
+                                        f"improper: the inverse model has degree {degree} in s")
+    wc = 2 * np.pi * spec.q_cutoff_hz
+    A, b, C, D = _q_filter(spec.q_order, wc)
+    Af, bf, Cf, Df = tustin(A, b, C, D, spec.sample_time)
+    n_e, n_y = operator.shape[1:]
+    weights = np.zeros((n_e, n_y, spec.q_order + 1))
+    weights[:, :, : degree + 1] = np.moveaxis(operator[: degree + 1], 0, -1)
+    G = weights @ Cf
+    H = (weights @ Df)[..., 0]
+    dc_continuous = operator[0]
+    dc_discrete = (G @ np.linalg.solve(np.eye(spec.q_order) - Af, bf))[..., 0] + H
+    scale = max(np.abs(dc_continuous).max(), 1e-300)
+    if np.abs(dc_discrete - dc_continuous).max() > 1e-9 * scale:
+        fail("observer.q_filter", "the discrete EFO's DC gain differs from the continuous one")
+    poles = np.linalg.eigvals(Af)
+    return EFODesign(spec.sample_time, spec.q_order, spec.q_cutoff_hz, operator, Af, bf[:, 0],
+                     G, H, dc_continuous, poles)
