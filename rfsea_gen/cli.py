@@ -209,6 +209,51 @@ def _short(v):
     return f"{v:.3g}" if isinstance(v, float) else str(v)
 
 
+# --------------------------------------------------------------------------- generate
+
+
+def render_topology(path):
+    """Everything ``generate`` writes for one topology file, rendered in memory."""
+    from .emit import context, render
+    from .model import numeric_model
+    from .observers import design
+
+    d = _load(path)
+    designs = design(d.topology, numeric_model(d))
+    return render(context(designs, d.topology, d))
+
+
+def cmd_generate(args) -> int:
+    from pathlib import Path
+
+    from .emit import stale, write
+
+    paths = args.topology or sorted(str(p) for p in Path("derive").glob("*.toml"))
+    if not paths:
+        raise UsageError("no topology files given and none in derive/")
+    rendered = {}
+    for path in paths:  # render everything before writing anything
+        for relative, text in render_topology(path).items():
+            if relative in rendered:
+                raise UsageError(f"{path}: topology name collides with another file's "
+                                 f"({relative})")
+            rendered[relative] = text
+    root = Path(args.out)
+    if args.check:
+        diffs = stale(rendered, root)
+        for diff in diffs:
+            sys.stdout.write(diff)
+        if diffs:
+            print(f"rfsea-gen: {len(diffs)} generated file(s) are stale: run `make generate`",
+                  file=sys.stderr)
+            return 1
+        print(f"{len(rendered)} generated files are up to date")
+        return 0
+    written = write(rendered, root)
+    print(f"{len(rendered)} files in {root}/ ({len(written)} rewritten)")
+    return 0
+
+
 # --------------------------------------------------------------------------- main
 
 
@@ -233,6 +278,14 @@ def build_parser() -> argparse.ArgumentParser:
     ch.add_argument("topology")
     ch.add_argument("--json", action="store_true")
     ch.set_defaults(run=cmd_check)
+
+    gen = sub.add_parser("generate", help="write the observer module and C header of each "
+                         "topology to generated/")
+    gen.add_argument("topology", nargs="*", help="topology files (default: derive/*.toml)")
+    gen.add_argument("--out", default="generated", help="output directory (default generated)")
+    gen.add_argument("--check", action="store_true",
+                     help="write nothing; exit 1 and show the diff if the output is stale")
+    gen.set_defaults(run=cmd_generate)
     return p
 
 

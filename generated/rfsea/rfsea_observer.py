@@ -1,0 +1,229 @@
+"""rfsea external-force observers: generated from templates/observer.py.j2 by rfsea-gen 0.1.0.
+
+Do not edit: change the topology file and run `make generate`.
+
+Reaction-force-sensing SEA, unlumped model: the motor housing floats on the spring
+Topology file rfsea.toml, sha256 f0958a210b20599b9a120104f4be327c18ca9563f4d510617f179059fd2b1e8d.
+Model: linear, exact; sample time 0.001 s.
+
+State x (SI units): theta_m [rad], x_s [m], theta_m_dot [rad/s], x_s_dot [m/s], F_ext [N].
+
+Inputs: tau_m [N*m].
+Measured: theta_m [rad], x_s [m].
+Estimated: F_ext [N].
+
+KalmanFilter is the steady-state Kalman filter in filtered form: ``update``
+gives x[k|k] = x[k|k-1] + L (y[k] - C x[k|k-1]) and ``predict`` gives
+x[k+1|k] = AD x[k|k] + BD u[k]. ``L`` is the filtered gain; the predictor
+gain is ``AD @ L``. ExternalForceObserver is the model-inverse EFO with a
+Q filter of order 2 at 25.0 Hz, discretised by Tustin. ``estimate``
+runs both over whole logs at once. Only numpy is needed.
+"""
+
+import numpy as np
+
+__all__ = ["TS", "STATES", "INPUTS", "MEASURED", "ESTIMATED", "AD", "BD", "C", "L",
+           "EFO_AF", "EFO_BF", "EFO_G", "EFO_H", "STATUS_MEASUREMENT", "STATUS_INPUT",
+           "KalmanFilter", "ExternalForceObserver", "estimate"]
+
+TS = 0.001
+STATES = ("theta_m", "x_s", "theta_m_dot", "x_s_dot", "F_ext", )
+INPUTS = ("tau_m", )
+MEASURED = ("theta_m", "x_s", )
+ESTIMATED = ("F_ext", )
+STATUS_MEASUREMENT = 1
+STATUS_INPUT = 2
+
+AD = np.array([
+    [1.0, 0.9466859200266204, 0.0009953295327594332, 0.00037584897646245595, 3.0488059898231796e-06],
+    [0.0, 0.9977162719375967, 1.214034723754741e-11, 0.0009945616298787901, 1.530380296629296e-08],
+    [0.0, 1889.604247883899, 0.9906736347264647, 1.0647987923333337, 0.006093568103566889],
+    [0.0, -4.558571733783779, 2.4195569443660226e-08, 0.9883816185551386, 3.054814581648685e-05],
+    [0.0, 0.0, 0.0, 0.0, 1.0],
+])
+BD = np.array([
+    [0.07654717025177606],
+    [-6.69745963938182e-06],
+    [152.85323664721227],
+    [-0.01336826493020091],
+    [0.0],
+])
+C = np.array([
+    [1.0, 0.0, 0.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0, 0.0],
+])
+L = np.array([
+    [0.9596291097903333, -1.748059081194406],
+    [-2.6392253515624157e-05, 0.5834016741764813],
+    [1066.1199720916354, 19.69875071464503],
+    [-0.06454699244278748, 251.15486873645918],
+    [245.54123586898143, 1828486.529235495],
+])
+
+EFO_AF = np.array([
+    [0.9893943474950859, 0.0008596618120777663],
+    [-21.211305009828294, 0.7193236241555615],
+])
+EFO_BF = np.array([0.010605652504914027, 21.211305009828294])
+EFO_G = np.array([
+    np.array([
+        [-59.68549028739562, -0.7643172786047991],
+        [-541343.0105567644, -8662.988884830105],
+    ]),
+])
+EFO_H = np.array([
+    [59.68549028739562, 682693.0105567644],
+])
+
+_ESTIMATED_STATES = [4, ]
+
+
+def _finite(*values):
+    return all(np.isfinite(v) for v in values)
+
+
+class KalmanFilter:
+    """Steady-state Kalman filter; ``x`` is x[k|k-1] between calls."""
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self):
+        self.x = np.zeros(5)
+        self.status = 0
+
+    def update(self, theta_m, x_s):
+        """Correct with the samples at k; returns the estimate of F_ext at k."""
+        if not _finite(theta_m, x_s):
+            self.status |= STATUS_MEASUREMENT
+            return float(self.x[4])
+        y = np.array([theta_m, x_s], dtype=float)
+        self.x = self.x + L @ (y - C @ self.x)
+        return float(self.x[4])
+
+    def predict(self, tau_m):
+        """Propagate to k+1 with the input held over the sample."""
+        u = np.array([tau_m], dtype=float)
+        if not np.all(np.isfinite(u)):
+            self.status |= STATUS_INPUT
+            u = np.where(np.isfinite(u), u, 0.0)
+        self.x = AD @ self.x + BD @ u
+
+    def step(self, tau_m, theta_m, x_s):
+        """Update with the samples at k, then predict; returns the estimate at k."""
+        estimate_k = self.update(theta_m, x_s)
+        self.predict(tau_m)
+        return estimate_k
+
+
+class ExternalForceObserver:
+    """Model-inverse EFO: one Q filter per measured signal."""
+
+    def __init__(self):
+        self.reset()
+
+    def reset(self):
+        self.xi = np.zeros((2, 2))
+        self.estimate = np.zeros(1)
+        self.status = 0
+
+    def step(self, theta_m, x_s):
+        """Returns the estimate of F_ext at k from the samples at k."""
+        if not _finite(theta_m, x_s):
+            self.status |= STATUS_MEASUREMENT
+            return float(self.estimate[0])
+        y = np.array([theta_m, x_s], dtype=float)
+        self.estimate = np.einsum("kjn,jn->k", EFO_G, self.xi) + EFO_H @ y
+        self.xi = self.xi @ EFO_AF.T + np.outer(y, EFO_BF)
+        return float(self.estimate[0])
+
+
+# --------------------------------------------------------------------------- batch
+
+def _impulse_responses(Phi, Gamma, out_C, out_D, tol=1e-17, limit=1 << 16):
+    """Impulse response of x+ = Phi x + Gamma v, z = out_C x + out_D v, until negligible."""
+    rows = [out_D]
+    state = Gamma.copy()
+    peak = max(np.abs(out_D).max(), 1e-300)
+    quiet = 0
+    while len(rows) < limit:
+        h = out_C @ state
+        rows.append(h)
+        peak = max(peak, np.abs(h).max())
+        quiet = quiet + 1 if np.abs(h).max() < tol * peak and np.abs(state).max() < tol * max(
+            np.abs(Gamma).max(), 1e-300) * 1e3 else 0
+        if quiet >= 8:
+            break
+        state = Phi @ state
+    return np.array(rows)  # (length, n_outputs, n_inputs)
+
+
+def _kf_responses():
+    n_y = C.shape[0]
+    I = np.eye(AD.shape[0])
+    Phi = AD @ (I - L @ C)
+    Gamma = np.hstack([AD @ L, BD])
+    out_C = (I - L @ C)[_ESTIMATED_STATES]
+    out_D = np.hstack([L[_ESTIMATED_STATES], np.zeros((len(_ESTIMATED_STATES), BD.shape[1]))])
+    del n_y
+    return _impulse_responses(Phi, Gamma, out_C, out_D)
+
+
+def _efo_responses():
+    n_y, order = EFO_H.shape[1], EFO_AF.shape[0]
+    Phi = np.kron(np.eye(n_y), EFO_AF)
+    Gamma = np.kron(np.eye(n_y), EFO_BF[:, None])
+    out_C = EFO_G.reshape(EFO_G.shape[0], n_y * order)
+    return _impulse_responses(Phi, Gamma, out_C, EFO_H)
+
+
+_RESPONSES = {}
+
+
+def _responses():
+    if not _RESPONSES:
+        _RESPONSES["kf"], _RESPONSES["efo"] = _kf_responses(), _efo_responses()
+    return _RESPONSES["kf"], _RESPONSES["efo"]
+
+
+def _convolve(h, signals):
+    """sum_i (h[:, :, i] * signals[i])[:n], by overlap-add with batched real FFTs."""
+    taps, n_out, n_in = h.shape
+    n = signals.shape[1]
+    block = 1 << max(12, int(np.ceil(np.log2(taps))) + 2)
+    size = 1 << int(np.ceil(np.log2(block + taps - 1)))
+    n_blocks = -(-n // block)
+    padded = np.zeros((n_in, n_blocks * block))
+    padded[:, :n] = signals
+    spectra = np.fft.rfft(padded.reshape(n_in, n_blocks, block), n=size, axis=-1)
+    kernel = np.fft.rfft(h, n=size, axis=0)  # (freq, n_out, n_in)
+    mixed = np.einsum("fol,lbf->obf", kernel, spectra)
+    pieces = np.fft.irfft(mixed, n=size, axis=-1)  # (n_out, n_blocks, size)
+    out = np.zeros((n_out, n_blocks * block + size))
+    for start in range(0, size, block):
+        width = min(block, size - start)
+        view = out[:, start:start + n_blocks * block].reshape(n_out, n_blocks, block)
+        view[:, :, :width] += pieces[:, :, start:start + width]
+    return out[:, :n]
+
+
+def estimate(tau_m, theta_m, x_s):
+    """Run the Kalman filter and the EFO over whole logs, from their initial state.
+
+    Parameters are equal-length 1-D arrays sampled every TS. Returns
+    ``(kf, efo)``: the estimates of F_ext at each sample, identical (to
+    rounding) to calling ``KalmanFilter.step`` and ``ExternalForceObserver.step``
+    sample by sample. Both filters are linear and time-invariant, so the
+    logs are convolved with their impulse responses (batched FFTs), with
+    no loop over samples. Logs must be finite.
+    """
+    measured = np.array([theta_m, x_s], dtype=float)
+    inputs = np.array([tau_m], dtype=float).reshape(1, -1)
+    if measured.ndim != 2 or inputs.shape[1] != measured.shape[1]:
+        raise ValueError("estimate() needs 1-D logs of equal length")
+    if not (np.all(np.isfinite(measured)) and np.all(np.isfinite(inputs))):
+        raise ValueError("estimate() needs finite logs; use the classes to skip bad samples")
+    h_kf, h_efo = _responses()
+    kf = _convolve(h_kf, np.vstack([measured, inputs]))
+    efo = _convolve(h_efo, measured)
+    return kf[0], efo[0]
