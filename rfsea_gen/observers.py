@@ -248,8 +248,9 @@ def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
     poles = np.linalg.eigvals(Ad @ (np.eye(len(Ad)) - M @ C))
     radius = float(np.max(np.abs(poles)))
     if not np.all(np.isfinite(P)) or radius >= 1 - POLE_MARGIN:
-        fail("observer.noise", f"the Kalman filter's slowest pole has |z| = {radius:.9f}, "
-                               f"not inside 1 - {POLE_MARGIN:g}: raise the process noise")
+        fail("observer.noise", "the Riccati equation has no stabilising solution: the "
+                               f"filter's slowest pole has |z| = {radius:.9f}, not inside "
+                               f"1 - {POLE_MARGIN:g}; every marginal mode needs process noise")
     return KalmanDesign(T, Ad, Bd, C, Qd, R, P, M, poles)
 
 

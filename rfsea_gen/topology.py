@@ -347,6 +347,10 @@ class _Reader:
             self.fail(key, problem)
         if name in taken:
             self.fail(key, f"name '{name}' is already declared as a {taken[name]}")
+        # generated C macros upper-case the names (PREFIX_X_THETA_M)
+        clash = next((t for t in taken if t.upper() == name.upper()), None)
+        if clash:
+            self.fail(key, f"name '{name}' differs from '{clash}' only in case")
 
     def expression(self, key, text, names, coordinates=None, required=True):
         if text is None and not required:
@@ -396,8 +400,8 @@ def identifier_problem(name: str) -> str | None:
     if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name in C_KEYWORDS:
         return f"name '{name}' is a reserved word in Python or C"
     if name in GENERATED_NAMES or name.startswith(RESERVED_PREFIXES) \
-            or name.endswith(RESERVED_SUFFIXES) or name.startswith("__"):
-        return f"name '{name}' is reserved by rfsea-gen"
+            or name.endswith(RESERVED_SUFFIXES) or name.endswith("_"):
+        return f"name '{name}' is reserved by rfsea-gen (generated code uses it)"
     return None
 
 

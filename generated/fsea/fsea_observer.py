@@ -217,10 +217,11 @@ def estimate(tau_m, theta_m, x_s):
     logs are convolved with their impulse responses (batched FFTs), with
     no loop over samples. Logs must be finite.
     """
-    measured = np.array([theta_m, x_s], dtype=float)
-    inputs = np.array([tau_m], dtype=float).reshape(1, -1)
-    if measured.ndim != 2 or inputs.shape[1] != measured.shape[1]:
+    logs = [np.asarray(v, dtype=float) for v in (tau_m, theta_m, x_s)]
+    if any(v.ndim != 1 or v.shape != logs[0].shape for v in logs):
         raise ValueError("estimate() needs 1-D logs of equal length")
+    inputs = np.array(logs[:1]).reshape(1, -1)
+    measured = np.array(logs[1:])
     if not (np.all(np.isfinite(measured)) and np.all(np.isfinite(inputs))):
         raise ValueError("estimate() needs finite logs; use the classes to skip bad samples")
     h_kf, h_efo = _responses()

@@ -1,0 +1,160 @@
+"""Generated artefacts: up to date, reproducible, atomic, and equal to the reference."""
+
+import importlib.util
+import json
+import re
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from rfsea_gen.cli import main, render_topology
+from rfsea_gen.emit import artefacts, literal, literal_single
+from rfsea_gen.model import numeric_model
+from rfsea_gen.numeric import build_functions
+from rfsea_gen.observers import design
+from rfsea_gen.simulate import CASES, simulate
+
+from conftest import DERIVE, ROOT, SHIPPED, derivation
+
+GENERATED = ROOT / "generated"
+
+
+def _module(name):
+    path = GENERATED / name / f"{name}_observer.py"
+    spec = importlib.util.spec_from_file_location(f"generated_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_generated_is_up_to_date(name):
+    """Golden files: refresh on purpose with `make generate` and review the diff."""
+    import difflib
+    for relative, text in render_topology(DERIVE / f"{name}.toml").items():
+        committed = (GENERATED / relative).read_text()
+        if committed != text:
+            diff = "".join(difflib.unified_diff(committed.splitlines(True), text.splitlines(True),
+                                                f"committed/{relative}", f"fresh/{relative}"))
+            pytest.fail(f"generated/{relative} is stale; run `make generate`:\n{diff}")
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_artefacts_carry_a_preamble_and_no_timestamp(name):
+    for template, relative in artefacts(name):
+        text = (GENERATED / relative).read_text()
+        if template.endswith(".json.j2"):
+            assert json.loads(text)["name"] == name
+            continue
+        assert f"generated from templates/{template}" in text.splitlines()[0]
+        assert "Do not edit" in text[:400]
+        assert "sha256" in text[:2000]
+        assert not re.search(r"\d{4}-\d\d-\d\d|\d\d:\d\d:\d\d", text), "timestamp"
+
+
+def test_byte_identical_across_hash_seeds(tmp_path):
+    outputs = []
+    for seed in ("1", "987654"):
+        out = tmp_path / seed
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        subprocess.run([sys.executable, "-m", "rfsea_gen.cli", "generate", "--out", str(out)]
+                       + [str(DERIVE / f"{n}.toml") for n in SHIPPED],
+                       check=True, env=env, capture_output=True, cwd=ROOT)
+        outputs.append({p.relative_to(out): p.read_bytes() for p in sorted(out.rglob("*"))
+                        if p.is_file()})
+    assert outputs[0] == outputs[1]
+    assert len(outputs[0]) == 3 * len(SHIPPED)
+
+
+def test_failing_generation_leaves_output_untouched(tmp_path, capsys):
+    out = tmp_path / "gen"
+    good = str(DERIVE / "rfsea.toml")
+    assert main(["generate", "--out", str(out), good]) == 0
+    before = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in out.rglob("*") if p.is_file()}
+    bad = tmp_path / "rfsea.toml"
+    bad.write_text((DERIVE / "rfsea.toml").read_text().replace("order = 2", "order = 1"))
+    assert main(["generate", "--out", str(out), str(DERIVE / "fsea.toml"), str(bad)]) == 2
+    assert "observer.q_filter.order" in capsys.readouterr().err
+    after = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in out.rglob("*") if p.is_file()}
+    assert after == before  # nothing rewritten, nothing half-written, fsea not written either
+
+
+def test_check_reports_stale_output(tmp_path, capsys):
+    out = tmp_path / "gen"
+    good = str(DERIVE / "rfsea.toml")
+    assert main(["generate", "--out", str(out), good]) == 0
+    assert main(["generate", "--check", "--out", str(out), good]) == 0
+    header = out / "rfsea" / "rfsea_observer.h"
+    header.write_text(header.read_text().replace("#define RFSEA_TS 0.001", "#define RFSEA_TS 1"))
+    capsys.readouterr()
+    assert main(["generate", "--check", "--out", str(out), good]) == 1
+    diff = capsys.readouterr().out
+    assert "-#define RFSEA_TS 1" in diff and "+#define RFSEA_TS 0.001" in diff
+
+
+@given(st.floats(allow_nan=False, allow_infinity=False))
+def test_double_literals_round_trip(x):
+    assert float(literal(x)) == x + 0.0
+    assert any(c in literal(x) for c in ".en")  # a floating literal in C
+
+
+@given(st.floats(min_value=-3e38, max_value=3e38, allow_nan=False))
+def test_single_literals_round_trip(x):
+    text = literal_single(x)
+    assert np.float32(float(text)) == np.float32(x)
+    assert "." in text
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_python_module_matches_casadi_reference(name):
+    d = derivation(name)
+    designs = design(d.topology, numeric_model(d))
+    fn = build_functions(d, designs)
+    mod = _module(name)
+    rng = np.random.default_rng(7)
+    kf, efo = mod.KalmanFilter(), mod.ExternalForceObserver()
+    x = np.zeros(len(mod.STATES))
+    xi = np.zeros(len(mod.MEASURED) * mod.EFO_AF.shape[0])
+    for _ in range(300):
+        u = rng.normal(size=len(mod.INPUTS)) * 0.05
+        y = rng.normal(size=len(mod.MEASURED)) * np.array([0.1, 1e-4][: len(mod.MEASURED)])
+        got = kf.step(*u, *y)
+        x_next, ref = fn.kf_step(x, u, y)
+        assert got == pytest.approx(float(ref), rel=1e-12, abs=1e-9)
+        np.testing.assert_allclose(kf.x, np.array(x_next).ravel(), rtol=1e-12, atol=1e-12)
+        x = np.array(x_next).ravel()
+        got = efo.step(*y)
+        xi_next, ref = fn.efo_step(xi, y)
+        assert got == pytest.approx(float(ref), rel=1e-12, abs=1e-9)
+        xi = np.array(xi_next).ravel()
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_batch_estimate_equals_the_classes(name):
+    d = derivation(name)
+    designs = design(d.topology, numeric_model(d))
+    run = simulate(designs, numeric_model(derivation("rfsea")), CASES["paper-2"])
+    mod = _module(name)
+    torque = CASES["paper-2"].torque(run.t)
+    # a long log: the Case 2 run, repeated with a growing offset on the motor angle
+    reps = 30
+    y = np.vstack([run.measurements + np.array([0.5 * k, 0.0]) for k in range(reps)])
+    u = np.tile(torque, reps)
+    kf_batch, efo_batch = mod.estimate(u, y[:, 0], y[:, 1])
+    kf, efo = mod.KalmanFilter(), mod.ExternalForceObserver()
+    kf_loop = np.array([kf.step(u[k], *y[k]) for k in range(len(u))])
+    efo_loop = np.array([efo.step(*y[k]) for k in range(len(u))])
+    for batch, loop in ((kf_batch, kf_loop), (efo_batch, efo_loop)):
+        assert np.max(np.abs(batch - loop)) <= 1e-9 * np.max(np.abs(loop))
+
+
+def test_batch_estimate_rejects_bad_logs():
+    mod = _module("rfsea")
+    with pytest.raises(ValueError, match="equal length"):
+        mod.estimate(np.zeros(10), np.zeros(10), np.zeros(9))
+    with pytest.raises(ValueError, match="finite"):
+        mod.estimate(np.zeros(3), np.array([0.0, np.nan, 0.0]), np.zeros(3))
