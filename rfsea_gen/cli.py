@@ -254,6 +254,42 @@ def cmd_generate(args) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- simulate
+
+
+def cmd_simulate(args) -> int:
+    from .emit import save_figure
+    from .model import numeric_model
+    from .observers import design
+    from .simulate import CASES, figure, simulate
+
+    d = _load(args.topology)
+    designs = design(d.topology, numeric_model(d))
+    plant = numeric_model(_load(args.plant)) if args.plant else designs.model
+    missing = [y for y in designs.model.outputs if y not in plant.coordinates]
+    if missing:
+        raise UsageError(f"--plant {args.plant}: has no coordinate {missing[0]} to measure")
+    cases = list(CASES) if args.case == "all" else [args.case]
+    results = {c: simulate(designs, plant, CASES[c]) for c in cases}
+    if args.plot:
+        save_figure(figure(results, f"observers: {designs.model.name}, plant: {plant.name}"),
+                    args.plot)
+    if args.json:
+        print(json.dumps({"observer": designs.model.name, "plant": plant.name,
+                          "sample_time": designs.kalman.sample_time,
+                          "cases": {c: {"description": r.case.description,
+                                        "settle_s": r.case.settle, "rms": r.rms}
+                                    for c, r in results.items()}}, indent=2))
+        return 0
+    print(f"observers on {designs.model.name}, plant {plant.name}, "
+          f"{1 / designs.kalman.sample_time:g} Hz, quantised encoders")
+    for c, r in results.items():
+        print(f"  {c}: {r.case.description}; RMS error after {r.case.settle:g} s:")
+        for name, label in (("spring", "spring force"), ("efo", "EFO"), ("kf", "KF")):
+            print(f"    {label:13s} {r.rms[name]:8.3f} N")
+    return 0
+
+
 # --------------------------------------------------------------------------- main
 
 
@@ -286,6 +322,15 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--check", action="store_true",
                      help="write nothing; exit 1 and show the diff if the output is stale")
     gen.set_defaults(run=cmd_generate)
+
+    sim = sub.add_parser("simulate", help="the paper's observer study: plant integration, "
+                         "quantised encoders, RMS errors of the estimates")
+    sim.add_argument("topology", help="topology the observers are designed on")
+    sim.add_argument("--case", default="paper-2", choices=["paper-1", "paper-2", "all"])
+    sim.add_argument("--plant", help="plant topology, if it differs from the observers' model")
+    sim.add_argument("--json", action="store_true")
+    sim.add_argument("--plot", metavar="FILE", help="save estimates and errors (PNG or SVG)")
+    sim.set_defaults(run=cmd_simulate)
     return p
 
 

@@ -23,7 +23,7 @@ from . import __version__
 from .observers import Designs
 
 __all__ = ["TEMPLATES", "artefacts", "context", "render", "write", "stale", "literal",
-           "write_text_atomic"]
+           "write_text_atomic", "save_figure"]
 
 #: The project's templates (the package is installed in place, see the Makefile).
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
@@ -196,6 +196,30 @@ def write_text_atomic(path: Path, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def save_figure(fig, path: str | Path) -> None:
+    """Save a matplotlib figure atomically; the format follows the suffix."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120, metadata=_figure_metadata(path.suffix))
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _figure_metadata(suffix):
+    # no creation dates, so a figure is byte-identical on every run
+    if suffix == ".png":
+        return {"Software": None}
+    if suffix == ".svg":
+        return {"Date": None}
+    return {}
 
 
 def write(rendered: dict[str, str], root: Path) -> list[Path]:

@@ -130,3 +130,38 @@ def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True) 
     settled = t >= case.settle
     errors = {name: rms(est[settled] - true_force[settled]) for name, est in estimates.items()}
     return SimulationResult(case, t, true_force, estimates, measured, errors)
+
+
+def figure(results: dict, title: str = ""):
+    """Estimates and errors like the paper's Figs. 9/10: one column per case.
+
+    ``results`` maps a label to a :class:`SimulationResult`.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(results), figsize=(6 * len(results), 6), squeeze=False,
+                             sharex=True)
+    styles = {"spring": ("spring force $K_s x_s$", "tab:gray"), "efo": ("EFO", "tab:blue"),
+              "kf": ("KF", "tab:red")}
+    for col, (label, r) in enumerate(results.items()):
+        top, bottom = axes[0, col], axes[1, col]
+        top.plot(r.t, r.true_force, "k", lw=2, label="true $F_{ext}$")
+        for name, est in r.estimates.items():
+            text, color = styles.get(name, (name, None))
+            top.plot(r.t, est, color=color, lw=1, label=text)
+            bottom.plot(r.t, est - r.true_force, color=color, lw=1,
+                        label=f"{text}: RMS {r.rms[name]:.2f} N")
+        top.set_title(f"{label}: {r.case.description}", fontsize=9)
+        top.set_ylabel("force [N]")
+        bottom.set_ylabel("estimation error [N]")
+        bottom.set_xlabel("time [s]")
+        bottom.axvspan(0, r.case.settle, color="0.92", zorder=0)
+        for ax in (top, bottom):
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=7, loc="upper right")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
