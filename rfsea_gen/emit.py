@@ -78,6 +78,18 @@ def _terms(row, kind, names=None):
     return out
 
 
+def comment_text(text: str) -> str:
+    """Text safe in a C block comment and a Python docstring.
+
+    Defence in depth: topology.py already refuses such text in descriptions.
+    """
+    text = "".join(c if 32 <= ord(c) < 127 else "?" for c in str(text))
+    for bad, good in (("*/", "* /"), ("/*", "/ *"), ("\\", "/"), ('"' * 3, "'" * 3),
+                      ("{", "("), ("}", ")")):
+        text = text.replace(bad, good)
+    return text
+
+
 def _matrix(matrix) -> list:
     return [[literal(v) for v in row] for row in np.atleast_2d(matrix)]
 
@@ -94,14 +106,15 @@ def context(designs: Designs, topology, derivation) -> dict:
     estimate_index = list(range(n_x - n_e, n_x))
     units = {c.name: c.unit_text for c in topology.coordinates}
     units.update({u.name: u.unit_text for u in topology.inputs})
+    units = {k: comment_text(v) for k, v in units.items()}
     state_units = [units[s] if s in units else f"{units[s[:-4]]}/s" for s in m.states]
     ctx = {
         "generator": f"rfsea-gen {__version__}",
         "name": topology.name,
         "prefix": topology.name,
         "PREFIX": topology.name.upper(),
-        "description": topology.description,
-        "source": Path(topology.path).name,
+        "description": comment_text(topology.description),
+        "source": comment_text(Path(topology.path).name),
         "source_sha256": topology.source_sha256,
         "linear": derivation.linear,
         "sample_time": literal(kf.sample_time),
@@ -114,7 +127,7 @@ def context(designs: Designs, topology, derivation) -> dict:
                     for j, y in enumerate(m.outputs)],
         "estimated": [{"name": e, "index": k, "state": estimate_index[k], "unit": units[e]}
                       for k, e in enumerate(m.estimated)],
-        "parameters": [{"name": p.name, "value": literal(p.value), "unit": p.unit_text}
+        "parameters": [{"name": p.name, "value": literal(p.value), "unit": comment_text(p.unit_text)}
                        for p in topology.parameters],
         "kf": {
             "n": n_x,

@@ -42,6 +42,10 @@ __all__ = [
 LAPLACE = sp.Symbol("s")
 
 MAX_FILE_BYTES = 200_000
+#: Limits that keep the symbolic work of one file small: entries per table,
+#: and terms an expression may have once expanded.
+MAX_NAMES = 64
+MAX_EXPANDED_TERMS = 5_000
 MAX_NAME_LENGTH = 32
 NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
@@ -291,6 +295,8 @@ class _Reader:
             return {}
         if not isinstance(value, dict):
             self.fail(key, f"must be a table, not {_toml_type(value)}")
+        if len(value) > MAX_NAMES:
+            self.fail(key, f"has more than {MAX_NAMES} entries")
         return value
 
     def string(self, raw, key, required=True, default=""):
@@ -301,6 +307,14 @@ class _Reader:
             return default
         if not isinstance(value, str):
             self.fail(key, f"must be a string, not {_toml_type(value)}")
+        return value
+
+    def text(self, raw, key):
+        """Free text (descriptions): printed into generated comments, so kept tame."""
+        value = self.string(raw, key, required=False)
+        problem = text_problem(value)
+        if problem:
+            self.fail(key, problem)
         return value
 
     def boolean(self, raw, key, default=False):
@@ -367,9 +381,12 @@ class _Reader:
                 raise _expr.ExprError(str(err)) from None
 
         try:
-            return _expr.parse(text, names, derivative=derivative)
+            parsed = _expr.parse(text, names, derivative=derivative)
         except _expr.ExprError as err:
             self.fail(key, str(err))
+        if expanded_terms(parsed) > MAX_EXPANDED_TERMS:
+            self.fail(key, f"expression would expand to more than {MAX_EXPANDED_TERMS} terms")
+        return parsed
 
     def unit(self, key, text):
         if not isinstance(text, str):
@@ -390,6 +407,22 @@ class _Reader:
         return found
 
 
+MAX_TEXT_LENGTH = 400
+_TEXT_FORBIDDEN = ("*/", "/*", '"' * 3, "\\", "{{", "}}", "{%", "%}")
+
+
+def text_problem(text: str) -> str | None:
+    """Why ``text`` cannot be a description, or None if it can."""
+    if len(text) > MAX_TEXT_LENGTH:
+        return f"text longer than {MAX_TEXT_LENGTH} characters"
+    if any(ord(c) < 32 or ord(c) == 127 for c in text):
+        return "text must be one line without control characters"
+    bad = next((t for t in _TEXT_FORBIDDEN if t in text), None)
+    if bad:
+        return f"text must not contain {bad!r} (it is printed into generated comments)"
+    return None
+
+
 def identifier_problem(name: str) -> str | None:
     """Why ``name`` cannot be a declared name, or None if it can."""
     if not isinstance(name, str) or not NAME_RE.match(name):
@@ -403,6 +436,20 @@ def identifier_problem(name: str) -> str | None:
             or name.endswith(RESERVED_SUFFIXES) or name.endswith("_"):
         return f"name '{name}' is reserved by rfsea-gen (generated code uses it)"
     return None
+
+
+def expanded_terms(e: sp.Expr) -> int:
+    """An upper bound on the number of terms ``sympy.expand(e)`` can produce."""
+    if e.is_Add:
+        return sum(expanded_terms(a) for a in e.args)
+    if e.is_Mul:
+        out = 1
+        for a in e.args:
+            out = min(out * expanded_terms(a), 10**9)
+        return out
+    if e.is_Pow and e.exp.is_Integer and e.exp > 0:
+        return min(expanded_terms(e.base) ** int(e.exp), 10**9)
+    return 1
 
 
 def _dig(raw, key):
@@ -429,6 +476,9 @@ def _build(path, raw, sha256) -> Topology:
     assumptions = _dig(raw, "topology.assumptions") or []
     if not isinstance(assumptions, list) or not all(isinstance(a, str) for a in assumptions):
         r.fail("topology.assumptions", "must be a list of strings")
+    for i, a in enumerate(assumptions):
+        if text_problem(a):
+            r.fail(f"topology.assumptions[{i}]", text_problem(a))
 
     taken: dict[str, str] = {}
     names: dict[str, sp.Expr] = {}
@@ -448,7 +498,7 @@ def _build(path, raw, sha256) -> Topology:
     references = _references(r, raw, names, coordinates, dims)
     observer = _observer(r, raw, coordinates, inputs, measured)
     return Topology(
-        path=str(path), name=name, description=r.string(raw, "topology.description", False),
+        path=str(path), name=name, description=r.text(raw, "topology.description"),
         assumptions=tuple(assumptions), parameters=parameters, coordinates=coordinates,
         inputs=inputs, kinetic=kinetic, potential=potential, dissipation=dissipation,
         constraints=constraints, independent=independent, measured=measured,
@@ -475,7 +525,7 @@ def _parameters(r, raw, taken, names):
         positive = r.boolean(raw, f"{key}.positive", True)
         symbol = sp.Symbol(pname, positive=True) if positive else sp.Symbol(pname, real=True)
         out.append(Parameter(pname, symbol, value, r.unit(f"{key}.unit", unit_text), unit_text,
-                             r.string(raw, f"{key}.description", False),
+                             r.text(raw, f"{key}.description"),
                              r.boolean(raw, f"{key}.fixed")))
         taken[pname], names[pname] = "parameter", symbol
     return tuple(out)
@@ -497,7 +547,7 @@ def _coordinates(r, raw, taken, names):
                               sp.Symbol(cname + "_dot", real=True),
                               sp.Symbol(cname + "_ddot", real=True),
                               r.unit(f"{key}.unit", unit_text), unit_text,
-                              r.string(raw, f"{key}.description", False)))
+                              r.text(raw, f"{key}.description")))
         taken[cname], names[cname] = "coordinate", out[-1].symbol
     return tuple(out)
 
@@ -525,7 +575,7 @@ def _inputs(r, raw, taken, names, coordinates, dims):
         r.dimension(f"{key}.acts_on", symbol * acts_on, {**dims, symbol: unit}, energy,
                     f"the virtual work {uname}*({acts_on})")
         out.append(Input(uname, symbol, unit, unit_text, acts_on,
-                         r.boolean(raw, f"{key}.estimated"), r.string(raw, f"{key}.description", False)))
+                         r.boolean(raw, f"{key}.estimated"), r.text(raw, f"{key}.description")))
         taken[uname], names[uname] = "input", symbol
     return tuple(out)
 
