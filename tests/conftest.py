@@ -34,3 +34,14 @@ def rfsea():
 @pytest.fixture
 def twomass():
     return derivation("rfsea_twomass")
+
+
+def generated_module(name, kind="observer"):
+    """Import generated/<name>/<name>_<kind>.py by path (no sys.path changes)."""
+    import importlib.util
+
+    path = ROOT / "generated" / name / f"{name}_{kind}.py"
+    spec = importlib.util.spec_from_file_location(f"generated_{name}_{kind}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -1,0 +1,260 @@
+"""Firmware-grade checks of the generated observer headers.
+
+* Cortex-M4F: every header compiles in float with the firmware flags; the
+  object calls nothing (no double-precision helpers ``__aeabi_d*``, no libm),
+  has no writable static data, and its code size and stack use are reported
+  and held to targets.
+* ARM Linux under qemu-arm: the float build runs on a paper Case 2 run and
+  matches the host float build bit for bit.
+* Host: the harness is clean under AddressSanitizer/UBSan and cppcheck.
+
+Toolchains that are missing make these tests skip with the reason, unless
+``RFSEA_REQUIRE_TOOLCHAINS=1`` (set by CI), which turns a skip into a failure.
+"""
+
+import os
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from rfsea_gen.model import numeric_model
+from rfsea_gen.observers import design
+from rfsea_gen.simulate import CASES, simulate
+
+from conftest import ROOT, SHIPPED, derivation, generated_module
+
+M4F = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-Os",
+       "-std=c99", "-Wall", "-Wextra", "-Werror", "-Wdouble-promotion", "-fstack-usage"]
+HOST = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wshadow",
+        "-Wconversion", "-Wdouble-promotion"]
+KF_STEP_CODE_LIMIT = 1024   # bytes of .text for the KF step
+KF_STEP_STACK_LIMIT = 128   # bytes of stack for the KF step
+
+
+def tool(name):
+    path = shutil.which(name)
+    if path is None:
+        message = f"{name} not found (Debian: see .ci/run for the packages)"
+        if os.environ.get("RFSEA_REQUIRE_TOOLCHAINS") == "1":
+            pytest.fail(message + "; RFSEA_REQUIRE_TOOLCHAINS=1 requires it")
+        pytest.skip(message)
+    return path
+
+
+def run(cmd, **kw):
+    proc = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    assert proc.returncode == 0, f"{' '.join(map(str, cmd))}\n{proc.stdout}\n{proc.stderr}"
+    return proc.stdout
+
+
+def _api(name):
+    mod = generated_module(name)
+    return list(mod.INPUTS), list(mod.MEASURED)
+
+
+def _wrappers(name, real):
+    """A translation unit that instantiates every observer function (they are
+    static inline, so nothing is emitted unless used)."""
+    inputs, measured = _api(name)
+    P, p = name.upper(), name
+    params = lambda names: "".join(f", {real} {n}" for n in names)  # noqa: E731
+    args = lambda names: "".join(f", {n}" for n in names)  # noqa: E731
+    return f"""#define {P}_REAL {real}
+#include "{name}_observer.h"
+void fw_kf_init({p}_kf_t *kf) {{ {p}_kf_init(kf); }}
+{real} fw_kf_update({p}_kf_t *kf{params(measured)}) {{ return {p}_kf_update(kf{args(measured)}); }}
+void fw_kf_predict({p}_kf_t *kf{params(inputs)}) {{ {p}_kf_predict(kf{args(inputs)}); }}
+{real} fw_kf_step({p}_kf_t *kf{params(inputs + measured)}) {{ return {p}_kf_step(kf{args(inputs + measured)}); }}
+void fw_efo_init({p}_efo_t *efo) {{ {p}_efo_init(efo); }}
+{real} fw_efo_step({p}_efo_t *efo{params(measured)}) {{ return {p}_efo_step(efo{args(measured)}); }}
+"""
+
+
+def _symbols(nm, obj):
+    """name -> (type letter, size) from ``nm -S``."""
+    out = {}
+    for line in run([nm, "-S", str(obj)]).splitlines():
+        parts = line.split()
+        if len(parts) == 4:
+            out[parts[3]] = (parts[2], int(parts[1], 16))
+    return out
+
+
+def _sections(size_tool, obj):
+    out = {}
+    for line in run([size_tool, "-A", str(obj)]).splitlines():
+        parts = line.split()
+        if len(parts) >= 2 and parts[0].startswith(".") and parts[1].isdigit():
+            out[parts[0]] = out.get(parts[0], 0) + int(parts[1])
+    return out
+
+
+@pytest.fixture(scope="module")
+def m4f_objects(tmp_path_factory):
+    gcc = tool("arm-none-eabi-gcc")
+    built = {}
+    for name in SHIPPED:
+        work = tmp_path_factory.mktemp(f"m4f_{name}")
+        src = work / "fw.c"
+        src.write_text(_wrappers(name, "float"))
+        run([gcc, *M4F, f"-I{ROOT / 'generated' / name}", "-c", str(src), "-o",
+             str(work / "fw.o")], cwd=work)
+        built[name] = work
+    return built
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_m4f_object_calls_nothing(m4f_objects, name):
+    nm = tool("arm-none-eabi-nm")
+    undefined = run([nm, "-u", str(m4f_objects[name] / "fw.o")]).split()
+    assert not [s for s in undefined if s.startswith("__aeabi_d")], undefined
+    assert undefined == [], f"calls into libraries: {undefined}"
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_m4f_object_has_no_writable_static_data(m4f_objects, name):
+    sections = _sections(tool("arm-none-eabi-size"), m4f_objects[name] / "fw.o")
+    assert sections.get(".data", 0) == 0 and sections.get(".bss", 0) == 0, sections
+    symbols = _symbols(tool("arm-none-eabi-nm"), m4f_objects[name] / "fw.o")
+    assert not [s for s, (kind, _) in symbols.items() if kind in "dDbB"], symbols
+
+
+def _stack(work):
+    usage = {}
+    for line in (work / "fw.su").read_text().splitlines():
+        where, size, _ = line.split("\t")
+        usage[where.rsplit(":", 1)[-1]] = int(size)
+    return usage
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_m4f_code_size_and_stack(m4f_objects, name, record_property):
+    work = m4f_objects[name]
+    symbols = _symbols(tool("arm-none-eabi-nm"), work / "fw.o")
+    sections = _sections(tool("arm-none-eabi-size"), work / "fw.o")
+    stack = _stack(work)
+    code = {f: symbols[f][1] for f in symbols if f.startswith("fw_")}
+    report = (f"{name} M4F float: .text {sections.get('.text', 0)} B, .rodata "
+              f"{sections.get('.rodata', 0)} B; kf_step {code['fw_kf_step']} B code, "
+              f"{stack['fw_kf_step']} B stack; efo_step {code['fw_efo_step']} B, "
+              f"{stack['fw_efo_step']} B stack")
+    print(report)
+    record_property("m4f", report)
+    assert code["fw_kf_step"] < KF_STEP_CODE_LIMIT, report
+    assert stack["fw_kf_step"] < KF_STEP_STACK_LIMIT, report
+    assert all(v < KF_STEP_STACK_LIMIT for v in stack.values()), stack
+
+
+# --------------------------------------------------------------------------- qemu-arm
+
+HARNESS = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "{name}_observer.h"
+/* reads n rows of {cols} doubles (inputs, then measured), writes n rows of 2 reals */
+int main(int argc, char **argv)
+{{
+    FILE *in, *out;
+    double row[{cols}];
+    {p}_kf_t kf;
+    {p}_efo_t efo;
+    (void)argc;
+    in = fopen(argv[1], "rb");
+    out = fopen(argv[2], "wb");
+    if (!in || !out) return 2;
+    {p}_kf_init(&kf);
+    {p}_efo_init(&efo);
+    while (fread(row, sizeof row, 1, in) == 1) {{
+        {p}_real est[2];
+        est[0] = {p}_kf_step(&kf{kf_args});
+        est[1] = {p}_efo_step(&efo{efo_args});
+        if (fwrite(est, sizeof est, 1, out) != 1) return 3;
+    }}
+    fclose(in);
+    fclose(out);
+    return 0;
+}}
+"""
+
+
+def _harness(name):
+    inputs, measured = _api(name)
+    cols = len(inputs) + len(measured)
+    cast = f"({name}_real)"
+    kf_args = "".join(f", {cast}row[{i}]" for i in range(cols))
+    efo_args = "".join(f", {cast}row[{len(inputs) + j}]" for j in range(len(measured)))
+    return HARNESS.format(name=name, p=name, cols=cols, kf_args=kf_args, efo_args=efo_args)
+
+
+def _case2_vectors(name, path):
+    d = derivation(name)
+    designs = design(d.topology, numeric_model(d))
+    r = simulate(designs, numeric_model(derivation(name)), CASES["paper-2"])
+    torque = CASES["paper-2"].torque(r.t)
+    rows = np.column_stack([torque, r.measurements]).astype("<f8")
+    path.write_bytes(rows.tobytes())
+    return rows
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_qemu_arm_float_matches_host_bit_for_bit(tmp_path, name):
+    cross, qemu = tool("arm-linux-gnueabihf-gcc"), tool("qemu-arm")
+    host = tool("cc")
+    src = tmp_path / "harness.c"
+    src.write_text(_harness(name))
+    include = f"-I{ROOT / 'generated' / name}"
+    flags = [*HOST, f"-D{name.upper()}_REAL=float", include]
+    run([cross, *flags, "-static", str(src), "-o", str(tmp_path / "arm")])
+    run([host, *flags, str(src), "-o", str(tmp_path / "host")])
+    rows = _case2_vectors(name, tmp_path / "in.bin")
+    run([qemu, str(tmp_path / "arm"), str(tmp_path / "in.bin"), str(tmp_path / "arm.bin")])
+    run([str(tmp_path / "host"), str(tmp_path / "in.bin"), str(tmp_path / "host.bin")])
+    arm = np.fromfile(tmp_path / "arm.bin", dtype="<f4").reshape(-1, 2)
+    native = np.fromfile(tmp_path / "host.bin", dtype="<f4").reshape(-1, 2)
+    assert arm.shape == (len(rows), 2)
+    # both follow IEEE single precision without contraction (-std=c99 implies
+    # -ffp-contract=off), so every operation rounds the same way
+    assert np.array_equal(arm.view("<u4"), native.view("<u4"))
+
+
+# --------------------------------------------------------------------------- host hygiene
+
+
+def test_sanitizers_are_clean(tmp_path):
+    cc = tool("cc")
+    name = "rfsea"
+    src = tmp_path / "harness.c"
+    src.write_text(_harness(name))
+    exe = tmp_path / "asan"
+    flags = [f for f in HOST if f != "-O2"] + ["-O1", "-g", "-fsanitize=address,undefined",
+                                               "-fno-sanitize-recover=all",
+                                               f"-I{ROOT / 'generated' / name}"]
+    run([cc, *flags, str(src), "-o", str(exe)])
+    rows = _case2_vectors(name, tmp_path / "in.bin")
+    rows[100, 1] = np.nan     # a bad sample on the way: skipped, flagged, no UB
+    rows[200, 2] = np.inf
+    rows[300, 0] = -np.inf
+    (tmp_path / "in.bin").write_bytes(rows.tobytes())
+    env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=1:abort_on_error=1",
+           "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1"}
+    run([str(exe), str(tmp_path / "in.bin"), str(tmp_path / "out.bin")], env=env)
+    out = np.fromfile(tmp_path / "out.bin", dtype="<f8").reshape(-1, 2)
+    assert np.all(np.isfinite(out))
+
+
+def test_cppcheck_is_clean(tmp_path):
+    cppcheck = tool("cppcheck")
+    for name in SHIPPED:
+        src = tmp_path / f"{name}.c"
+        src.write_text(_harness(name))
+        proc = subprocess.run(
+            [cppcheck, "--std=c99", "--enable=warning,style,performance,portability",
+             "--error-exitcode=1", "--inline-suppr", "--quiet",
+             "--suppress=missingIncludeSystem", f"-I{ROOT / 'generated' / name}", str(src)],
+            capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        findings = [ln for ln in proc.stderr.splitlines() if re.search(r"\b(error|warning|style)\b", ln)]
+        assert findings == [], "\n".join(findings)
