@@ -83,7 +83,12 @@ class TopologyError(Exception):
 
     def __init__(self, path: str | Path, key: str, message: str):
         self.path, self.key, self.message = str(path), key, message
-        super().__init__(f"{self.path}: {key}: {message}")
+        # one line, whatever the file put into a key or a quoted name
+        super().__init__(": ".join(_one_line(t) for t in (self.path, key, message)))
+
+
+def _one_line(text: str) -> str:
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
 
 
 @dataclass(frozen=True)

@@ -159,13 +159,11 @@ def _impulse_responses(Phi, Gamma, out_C, out_D, tol=1e-17, limit=1 << 16):
 
 
 def _kf_responses():
-    n_y = C.shape[0]
     I = np.eye(AD.shape[0])
     Phi = AD @ (I - L @ C)
     Gamma = np.hstack([AD @ L, BD])
     out_C = (I - L @ C)[_ESTIMATED_STATES]
     out_D = np.hstack([L[_ESTIMATED_STATES], np.zeros((len(_ESTIMATED_STATES), BD.shape[1]))])
-    del n_y
     return _impulse_responses(Phi, Gamma, out_C, out_D)
 
 
@@ -177,33 +175,41 @@ def _efo_responses():
     return _impulse_responses(Phi, Gamma, out_C, EFO_H)
 
 
-_RESPONSES = {}
+_KERNEL = {}
 
 
-def _responses():
-    if not _RESPONSES:
-        _RESPONSES["kf"], _RESPONSES["efo"] = _kf_responses(), _efo_responses()
-    return _RESPONSES["kf"], _RESPONSES["efo"]
+def _kernel():
+    """Impulse responses from [measured..., inputs...] to [KF, EFO] estimates."""
+    if not _KERNEL:
+        kf, efo = _kf_responses(), _efo_responses()
+        taps = max(len(kf), len(efo))
+        h = np.zeros((taps, 2, kf.shape[2]))
+        h[: len(kf), 0, :] = kf[:, 0, :]
+        h[: len(efo), 1, : efo.shape[2]] = efo[:, 0, :]
+        _KERNEL["h"] = h
+    return _KERNEL["h"]
 
 
 def _convolve(h, signals):
     """sum_i (h[:, :, i] * signals[i])[:n], by overlap-add with batched real FFTs."""
     taps, n_out, n_in = h.shape
     n = signals.shape[1]
-    block = 1 << max(12, int(np.ceil(np.log2(taps))) + 2)
-    size = 1 << int(np.ceil(np.log2(block + taps - 1)))
+    size = 1 << max(13, int(np.ceil(np.log2(4 * taps))))
+    block = size - taps + 1          # each block's tail spills into the next one only
     n_blocks = -(-n // block)
     padded = np.zeros((n_in, n_blocks * block))
     padded[:, :n] = signals
     spectra = np.fft.rfft(padded.reshape(n_in, n_blocks, block), n=size, axis=-1)
     kernel = np.fft.rfft(h, n=size, axis=0)  # (freq, n_out, n_in)
-    mixed = np.einsum("fol,lbf->obf", kernel, spectra)
-    pieces = np.fft.irfft(mixed, n=size, axis=-1)  # (n_out, n_blocks, size)
-    out = np.zeros((n_out, n_blocks * block + size))
-    for start in range(0, size, block):
-        width = min(block, size - start)
-        view = out[:, start:start + n_blocks * block].reshape(n_out, n_blocks, block)
-        view[:, :, :width] += pieces[:, :, start:start + width]
+    out = np.zeros((n_out, (n_blocks + 1) * block))
+    for o in range(n_out):
+        mixed = spectra[0] * kernel[:, o, 0]
+        for i in range(1, n_in):
+            mixed += spectra[i] * kernel[:, o, i]
+        pieces = np.fft.irfft(mixed, n=size, axis=-1)  # (n_blocks, size)
+        out[o, : n_blocks * block] += pieces[:, :block].ravel()
+        tail = out[o, block:].reshape(n_blocks, block)
+        tail[:, : size - block] += pieces[:, block:]
     return out[:, :n]
 
 
@@ -224,7 +230,5 @@ def estimate(tau_m, theta_m, x_s):
     measured = np.array(logs[1:])
     if not (np.all(np.isfinite(measured)) and np.all(np.isfinite(inputs))):
         raise ValueError("estimate() needs finite logs; use the classes to skip bad samples")
-    h_kf, h_efo = _responses()
-    kf = _convolve(h_kf, np.vstack([measured, inputs]))
-    efo = _convolve(h_efo, measured)
-    return kf[0], efo[0]
+    kf, efo = _convolve(_kernel(), np.vstack([measured, inputs]))
+    return kf, efo

@@ -1,0 +1,634 @@
+"""The generated observers: C header against Python module against CasADi.
+
+For every shipped topology (``derive/*.toml``) the shipped
+``generated/<name>/<name>_observer.h`` and ``_observer.py`` are exercised:
+
+* the header compiles with zero warnings as C99 and as C++11, in double and
+  in float (``-D<PREFIX>_REAL=float``), under
+  ``-O2 -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion -Wdouble-promotion``;
+* the Python module equals the CasADi reference (``rfsea_gen.numeric``) on the
+  paper's Case 2 run, to 1e-12 relative;
+* the C double build equals the Python module sample by sample on Case 2
+  (3001 quantised samples) and on a synthetic 10^5-sample run, to 1e-12
+  relative, and the split ``_kf_update``/``_kf_predict`` path equals the
+  fused ``_kf_step`` to the same bound;
+* the C float build stays within a rounding-error bound derived from the
+  module's own matrices (see ``float_error_bound``);
+* a non-finite measurement sets the status flag, skips the correction and
+  leaves the filters finite; ``init`` clears the status (C and Python);
+* two interleaved instances give bitwise the results of two separate runs.
+
+Relative errors are ``max|a - b| / max|b|`` over a whole run.
+
+The C harnesses are written from the module's ``INPUTS`` and ``MEASURED``
+tuples, so the argument lists follow the topology's declaration order:
+``_kf_step(kf, inputs..., measured...)``, ``_kf_update(kf, measured...)``,
+``_kf_predict(kf, inputs...)``, ``_efo_step(efo, measured...)``. They read
+rows of doubles (inputs then measured columns) from a binary file and write
+rows of doubles.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import subprocess
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rfsea_gen.model import numeric_model
+from rfsea_gen.numeric import build_functions
+from rfsea_gen.observers import design
+from rfsea_gen.simulate import CASES, simulate
+
+from conftest import ROOT, SHIPPED, derivation
+
+GENERATED = ROOT / "generated"
+WARNINGS = ["-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wshadow", "-Wconversion",
+            "-Wdouble-promotion"]
+LANGUAGES = {"c": ["-std=c99"], "c++": ["-x", "c++", "-std=c++11"]}
+EXACT = 1e-12                 # relative error allowed between double implementations
+U_SINGLE = 2.0 ** -24         # unit round-off of IEEE single precision
+FLOAT_SAFETY = 2.0            # safety factor on the first-order float bound (see float_error_bound)
+SYNTHETIC_STEPS = 100_000
+
+
+# --------------------------------------------------------------------------- helpers
+
+def _compiler(language):
+    """The C (``cc``) or C++ (``c++``) compiler, or None; $CC / $CXX win."""
+    env, default = ("CC", "cc") if language == "c" else ("CXX", "c++")
+    for name in (os.environ.get(env), default, "gcc" if language == "c" else "g++",
+                 "clang" if language == "c" else "clang++"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+def load_module(name):
+    """Import ``generated/<name>/<name>_observer.py`` by path, without touching sys.path."""
+    path = GENERATED / name / f"{name}_observer.py"
+    spec = importlib.util.spec_from_file_location(f"_generated_{name}_observer", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def relative_error(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+def _gamma(n):
+    """Higham's gamma_n = n u / (1 - n u) for single precision."""
+    return n * U_SINGLE / (1 - n * U_SINGLE)
+
+
+def _read_rows(path, width):
+    return np.fromfile(path, dtype=np.float64).reshape(-1, width)
+
+
+class Harness:
+    """C sources for one topology, written from the module's argument names."""
+
+    def __init__(self, name, module):
+        self.p, self.P = name, name.upper()
+        self.inputs, self.measured = list(module.INPUTS), list(module.MEASURED)
+        self.columns = self.inputs + self.measured
+
+    def _locals(self, row="row", indent="        "):
+        """``const p_real v_<name> = (p_real)row[i];`` for every column."""
+        return "".join(f"{indent}const {self.p}_real v_{n} = ({self.p}_real){row}[{i}];\n"
+                       for i, n in enumerate(self.columns))
+
+    def _args(self, names):
+        return "".join(f", v_{n}" for n in names)
+
+    def _head(self):
+        return (f'#include <stdio.h>\n#include "{self.p}_observer.h"\n'
+                f"#define N_COL {len(self.columns)}\n")
+
+    def main(self):
+        """Per sample: fused KF step, EFO step, split update-then-predict KF."""
+        p, ins, ys = self.p, self.inputs, self.measured
+        return self._head() + f"""
+int main(int argc, char **argv)
+{{
+    FILE *in, *out;
+    double row[N_COL], res[3];
+    {p}_kf_t kf, split;
+    {p}_efo_t efo;
+    if (argc != 3) return 2;
+    in = fopen(argv[1], "rb");
+    out = fopen(argv[2], "wb");
+    if (!in || !out) return 3;
+    {p}_kf_init(&kf);
+    {p}_kf_init(&split);
+    {p}_efo_init(&efo);
+    while (fread(row, sizeof row[0], N_COL, in) == N_COL) {{
+{self._locals()}        res[0] = (double){p}_kf_step(&kf{self._args(ins + ys)});
+        res[1] = (double){p}_efo_step(&efo{self._args(ys)});
+        res[2] = (double){p}_kf_update(&split{self._args(ys)});
+        {p}_kf_predict(&split{self._args(ins)});
+        if (fwrite(res, sizeof res[0], 3, out) != 3) return 4;
+    }}
+    fclose(in);
+    return fclose(out) == 0 ? 0 : 5;
+}}
+"""
+
+    def nonfinite(self):
+        """Per sample: estimates and status of fused KF, split KF and EFO, and
+        the split filter's state after update; then, after init, the three
+        status words and the sum of |state|."""
+        p, P, ins, ys = self.p, self.P, self.inputs, self.measured
+        return self._head() + f"""
+int main(int argc, char **argv)
+{{
+    FILE *in, *out;
+    double row[N_COL], res[6 + {P}_N_STATES], tail[4];
+    {p}_kf_t kf, split;
+    {p}_efo_t efo;
+    int i;
+    if (argc != 3) return 2;
+    in = fopen(argv[1], "rb");
+    out = fopen(argv[2], "wb");
+    if (!in || !out) return 3;
+    {p}_kf_init(&kf);
+    {p}_kf_init(&split);
+    {p}_efo_init(&efo);
+    while (fread(row, sizeof row[0], N_COL, in) == N_COL) {{
+{self._locals()}        res[0] = (double){p}_kf_step(&kf{self._args(ins + ys)});
+        res[1] = (double)kf.status;
+        res[2] = (double){p}_kf_update(&split{self._args(ys)});
+        res[3] = (double)split.status;
+        for (i = 0; i < {P}_N_STATES; ++i) res[6 + i] = (double)split.x[i];
+        {p}_kf_predict(&split{self._args(ins)});
+        res[4] = (double){p}_efo_step(&efo{self._args(ys)});
+        res[5] = (double)efo.status;
+        if (fwrite(res, sizeof res[0], 6 + {P}_N_STATES, out) != 6 + {P}_N_STATES) return 4;
+    }}
+    {p}_kf_init(&kf);
+    {p}_kf_init(&split);
+    {p}_efo_init(&efo);
+    tail[0] = (double)kf.status;
+    tail[1] = (double)split.status;
+    tail[2] = (double)efo.status;
+    tail[3] = 0.0;
+    for (i = 0; i < {P}_N_STATES; ++i) tail[3] += (double)kf.x[i] * (double)kf.x[i];
+    for (i = 0; i < {len(ys)}; ++i) {{
+        int j;
+        for (j = 0; j < (int)(sizeof efo.xi[0] / sizeof efo.xi[0][0]); ++j)
+            tail[3] += (double)efo.xi[i][j] * (double)efo.xi[i][j];
+    }}
+    if (fwrite(tail, sizeof tail[0], 4, out) != 4) return 4;
+    fclose(in);
+    return fclose(out) == 0 ? 0 : 5;
+}}
+"""
+
+    def interleaved(self):
+        """Instances A (file 1) and B (file 2), called alternately; rows as in main()."""
+        p, ins, ys = self.p, self.inputs, self.measured
+
+        def one(tag, row):
+            return (self._locals(row, "            ")
+                    + f"            res[0] = (double){p}_kf_step(&kf{tag}{self._args(ins + ys)});\n"
+                    f"            res[1] = (double){p}_efo_step(&efo{tag}{self._args(ys)});\n"
+                    f"            res[2] = (double){p}_kf_update(&split{tag}{self._args(ys)});\n"
+                    f"            {p}_kf_predict(&split{tag}{self._args(ins)});\n"
+                    f"            if (fwrite(res, sizeof res[0], 3, out{tag}) != 3) return 4;\n")
+
+        return self._head() + f"""
+int main(int argc, char **argv)
+{{
+    FILE *inA, *inB, *outA, *outB;
+    double rowA[N_COL], rowB[N_COL], res[3];
+    {p}_kf_t kfA, kfB, splitA, splitB;
+    {p}_efo_t efoA, efoB;
+    if (argc != 5) return 2;
+    inA = fopen(argv[1], "rb");
+    inB = fopen(argv[2], "rb");
+    outA = fopen(argv[3], "wb");
+    outB = fopen(argv[4], "wb");
+    if (!inA || !inB || !outA || !outB) return 3;
+    {p}_kf_init(&kfA);
+    {p}_kf_init(&kfB);
+    {p}_kf_init(&splitA);
+    {p}_kf_init(&splitB);
+    {p}_efo_init(&efoA);
+    {p}_efo_init(&efoB);
+    for (;;) {{
+        const int gotA = fread(rowA, sizeof rowA[0], N_COL, inA) == N_COL;
+        const int gotB = fread(rowB, sizeof rowB[0], N_COL, inB) == N_COL;
+        if (!gotA && !gotB) break;
+        if (gotA) {{
+{one("A", "rowA")}        }}
+        if (gotB) {{
+{one("B", "rowB")}        }}
+    }}
+    fclose(inA);
+    fclose(inB);
+    fclose(outA);
+    return fclose(outB) == 0 ? 0 : 5;
+}}
+"""
+
+
+def compile_harness(source, workdir, stem, name, language="c", real="double"):
+    """Compile a harness with the warning flags; returns (binary, compiler stderr)."""
+    compiler = _compiler(language)
+    if compiler is None:
+        pytest.skip(f"no {language} compiler found (cc/gcc/clang, c++/g++/clang++)")
+    src = workdir / f"{stem}.c"
+    src.write_text(source)
+    binary = workdir / f"{stem}_{language.replace('+', 'x')}_{real}"
+    defines = [] if real == "double" else [f"-D{name.upper()}_REAL={real}"]
+    cmd = [compiler, *LANGUAGES[language], *WARNINGS, *defines, "-I", str(GENERATED / name),
+           str(src), "-o", str(binary)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stderr}"
+    return binary, proc.stderr
+
+
+def run_binary(binary, *files):
+    proc = subprocess.run([str(binary), *map(str, files)], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, f"{binary} exited {proc.returncode}: {proc.stderr}"
+
+
+def python_run(module, columns, record=False):
+    """The module's classes sample by sample; columns = [inputs..., measured...].
+
+    Returns (kf estimates, efo estimates) and, with record, the KF state
+    x[k|k-1] and EFO filter state before each step.
+    """
+    n_in = len(module.INPUTS)
+    kf, efo = module.KalmanFilter(), module.ExternalForceObserver()
+    n = columns.shape[0]
+    out = np.empty((n, 2))
+    xs = np.empty((n, kf.x.size)) if record else None
+    xis = np.empty((n,) + efo.xi.shape) if record else None
+    rows = columns.tolist()
+    for k, row in enumerate(rows):
+        if record:
+            xs[k], xis[k] = kf.x, efo.xi
+        out[k, 0] = kf.step(*row)
+        out[k, 1] = efo.step(*row[n_in:])
+    return out[:, 0], out[:, 1], xs, xis
+
+
+def synthetic_columns(module, steps, n=SYNTHETIC_STEPS, seed=0):
+    """A long realistic run: the module's own discrete model (exact for a
+    force held over each sample) driven by a force of sinusoids (50 N at
+    1 Hz, 10 N at 3.7 Hz) and a motor torque like Case 2's (0.0552 N m at
+    8 Hz), sampled with the encoders' quantisation. It is a code-equivalence
+    signal, so the plant being the observer's own model is no concern. (A slow
+    torque component would make the free motor angle wander to hundreds of
+    rad, and the float error grows with |theta_m|; see float_error_bound.)"""
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0, 2 * np.pi, 3)
+    t = np.arange(n) * module.TS
+    force = 50 * np.sin(2 * np.pi * t + phase[0]) + 10 * np.sin(2 * np.pi * 3.7 * t + phase[1])
+    torque = 0.0552 * np.sin(2 * np.pi * 8 * t + phase[2])
+    u = np.tile(torque[:, None], (1, len(module.INPUTS)))
+    est = module._ESTIMATED_STATES[0]
+    x = np.zeros(module.AD.shape[0])
+    y = np.empty((n, len(module.MEASURED)))
+    for k in range(n):
+        x[est] = force[k]
+        y[k] = module.C @ x
+        x = module.AD @ x + module.BD @ u[k]
+    q = np.array([steps[name] for name in module.MEASURED])
+    return np.column_stack([u, np.round(y / q) * q])
+
+
+def _impulse_sum(Phi, c, sources):
+    """sum_{j>=0} |c Phi^j| @ w + |c Phi^j G| @ v for each (G, w) pair in sources,
+    where G maps a source into the state (None: the identity)."""
+    r, total = np.array(c, float), 0.0
+    for j in range(200_000):
+        term = sum(float(np.abs(r if G is None else r @ G) @ w) for G, w in sources)
+        total += term
+        if j > 20 and term < 1e-12 * total:
+            return total
+        r = r @ Phi
+    raise AssertionError("impulse response did not decay: the filter is not stable")
+
+
+def float_error_bound(module, columns, xs, xis):
+    """First-order bound on |float estimate - double estimate| for the KF and the EFO.
+
+    Model of the float build (IEEE single, round to nearest, u = 2^-24):
+    the constants are the nearest floats to the doubles (the header's
+    single literals are numpy's shortest round-trip strings of float32), so
+    each carries a relative error <= u; the harness rounds every sample to
+    float (relative error <= u). A row ``sum_i c_i v_i`` of n terms computed
+    in float with rounded constants has an error <= gamma_{n+2} sum_i |c_i v_i|
+    (gamma_n = n u / (1 - n u): one u for the constant, one for the product,
+    n - 1 for the additions, and one for a rounded input in that row).
+
+    Each step therefore adds, to first order, a local error delta_k to the
+    next state, an equivalent measurement error eta_k (the float samples and
+    the innovation e = y - C x) and an output error omega_k. With exact
+    arithmetic the filter is x[k+1] = Phi x[k] + Gamma y[k] + ...,
+    estimate[k] = c x[k] + D y[k], so the estimate error is
+
+        err[k] = sum_{j>=1} c Phi^(j-1) (delta[k-j] + Gamma eta[k-j]) + D eta[k] + omega[k]
+
+    and |err| <= sum_j |c Phi^j| Delta + (sum_j |c Phi^j Gamma| + |D|) H + Omega,
+    with Delta, H, Omega the componentwise maxima of |delta|, |eta|, |omega|
+    over the run (the sums of |terms| are evaluated on the double
+    trajectory). KF: x = x[k|k-1], Phi = AD (I - L C), Gamma = AD L,
+    c = row of (I - L C), D = row of L. EFO: x = the Q-filter states,
+    Phi = blockdiag(EFO_AF), Gamma = blockdiag(EFO_BF), c = EFO_G, D = EFO_H.
+
+    The bound is linear in u and rigorous to first order: the neglected
+    terms are O(u^2) relative, and the |terms| are taken on the double
+    trajectory, which differs from the float one by the error itself (below
+    1e-4 relative). A safety factor FLOAT_SAFETY = 2 covers both with a wide
+    margin; a larger one would only blunt the test. It is a worst case (every
+    rounding aligned, over the whole impulse response), so the observed error
+    is 15-40 times lower.
+
+    What it says: the bound is 0.07-0.16 N on forces of 50-60 N (0.1-0.3 %),
+    the observed float error 2-6 mN; it is not below 0.1 N in every case,
+    and that is the float format, not the code: it is dominated by the motor
+    angle, which is tens of rad, so float holds it only to u |theta_m| ~ 3e-6
+    rad (1 % of an encoder count) in the sample and in the state, and the
+    KF's gain from that angle to the force is large. Both the bound and the
+    observed error grow linearly with |theta_m| (a run wandering to 190 rad
+    gave 0.02 N observed); firmware should keep the angle wrapped or offset.
+    The test asserts the observed error is within the bound and the bound
+    within 0.5 % of the run's force range.
+    """
+    AD, BD, C, L = module.AD, module.BD, module.C, module.L
+    n_in = len(module.INPUTS)
+    u, y = columns[:, :n_in], columns[:, n_in:]
+    est = module._ESTIMATED_STATES[0]
+    nz = lambda m: np.count_nonzero(m, axis=-1)  # noqa: E731
+
+    # ---- Kalman filter, fused step: x+ = AD x + (AD L) e + BD u, e = y - C x
+    F = AD @ L
+    innovation = y - xs @ C.T
+    eta = U_SINGLE * np.abs(y) + _gamma(nz(C) + 2) * (np.abs(y) + np.abs(xs) @ np.abs(C).T)
+    S = np.abs(xs) @ np.abs(AD).T + np.abs(innovation) @ np.abs(F).T + np.abs(u) @ np.abs(BD).T
+    delta = _gamma(nz(AD) + nz(F) + nz(BD) + 2) * S
+    omega = _gamma(nz(L[est]) + 3) * (np.abs(xs[:, est]) + np.abs(innovation) @ np.abs(L[est]))
+    I = np.eye(AD.shape[0])
+    c = (I - L @ C)[est]
+    kf = (_impulse_sum(AD @ (I - L @ C), c, [(None, delta.max(0)), (F, eta.max(0))])
+          + np.abs(L[est]) @ eta.max(0) + omega.max())
+
+    # ---- EFO: xi_j+ = AF xi_j + bf y_j, estimate = sum_j G_j xi_j + H_j y_j
+    Af, bf, G, H = module.EFO_AF, module.EFO_BF, module.EFO_G[0], module.EFO_H[0]
+    n_y, order = len(module.MEASURED), Af.shape[0]
+    eta_y = U_SINGLE * np.abs(y)
+    S_f = np.abs(xis) @ np.abs(Af).T + np.abs(y)[:, :, None] * np.abs(bf)  # (n, n_y, order)
+    delta_f = (_gamma(nz(Af) + 1 + 2) * S_f).reshape(len(y), -1)
+    terms = np.count_nonzero(G) + np.count_nonzero(H)
+    omega_f = _gamma(terms + 2) * (np.abs(xis).reshape(len(y), -1) @ np.abs(G).ravel()
+                                   + np.abs(y) @ np.abs(H))
+    Psi = np.kron(np.eye(n_y), Af)
+    Gamma = np.kron(np.eye(n_y), bf[:, None])
+    efo = (_impulse_sum(Psi, G.ravel(), [(None, delta_f.max(0)), (Gamma, eta_y.max(0))])
+           + np.abs(H) @ eta_y.max(0) + omega_f.max())
+    return FLOAT_SAFETY * kf, FLOAT_SAFETY * efo
+
+
+class Topology:
+    """Everything one topology's tests need, computed lazily and once."""
+
+    def __init__(self, name, workdir):
+        self.name, self.workdir = name, workdir
+        self.module = load_module(name)
+        self.harness = Harness(name, self.module)
+        self._binaries = {}
+
+    @cached_property
+    def derived(self):
+        d = derivation(self.name)
+        m = numeric_model(d)
+        return d, m, design(d.topology, m)
+
+    @cached_property
+    def functions(self):
+        d, _, designs = self.derived
+        return build_functions(d, designs)
+
+    @cached_property
+    def case2(self):
+        """Columns [inputs..., measured...] of the paper's Case 2 (3001 quantised samples)."""
+        _, m, designs = self.derived
+        case = CASES["paper-2"]
+        result = simulate(designs, m, case)
+        assert list(designs.model.outputs) == list(self.module.MEASURED)
+        torque = case.torque(result.t)
+        return np.column_stack([torque] * len(self.module.INPUTS) + [result.measurements])
+
+    @cached_property
+    def synthetic(self):
+        return synthetic_columns(self.module, self.derived[2].spec.sensor_steps)
+
+    def run(self, which):
+        return {"case2": self.case2, "synthetic": self.synthetic}[which]
+
+    def file(self, stem, columns):
+        path = self.workdir / f"{stem}.bin"
+        np.ascontiguousarray(columns, dtype=np.float64).tofile(path)
+        return path
+
+    def binary(self, kind, language="c", real="double"):
+        key = (kind, language, real)
+        if key not in self._binaries:
+            source = getattr(self.harness, kind)()
+            self._binaries[key] = compile_harness(source, self.workdir, f"{kind}", self.name,
+                                                  language, real)
+        return self._binaries[key]
+
+    def c_run(self, which, language="c", real="double"):
+        """(kf step, efo, split kf) from the main harness, cached per build and run."""
+        key = ("c_run", which, language, real)
+        if key not in self._binaries:
+            binary, _ = self.binary("main", language, real)
+            out = self.workdir / f"out_{which}_{language.replace('+', 'x')}_{real}.bin"
+            run_binary(binary, self.file(which, self.run(which)), out)
+            self._binaries[key] = _read_rows(out, 3)
+        return self._binaries[key]
+
+    def py_run(self, which):
+        key = ("py_run", which)
+        if key not in self._binaries:
+            self._binaries[key] = python_run(self.module, self.run(which), record=True)
+        return self._binaries[key]
+
+
+@pytest.fixture(scope="module", params=SHIPPED)
+def topo(request, tmp_path_factory):
+    name = request.param
+    for suffix in ("_observer.h", "_observer.py"):
+        assert (GENERATED / name / f"{name}{suffix}").is_file(), f"generated/{name} missing"
+    return Topology(name, tmp_path_factory.mktemp(f"codegen_{name}"))
+
+
+# --------------------------------------------------------------------------- compilation
+
+@pytest.mark.parametrize("language,real", [("c", "double"), ("c", "float"),
+                                           ("c++", "double"), ("c++", "float")])
+@pytest.mark.parametrize("kind", ["main", "nonfinite", "interleaved"])
+def test_header_compiles_without_warnings(topo, kind, language, real):
+    _, stderr = topo.binary(kind, language, real)
+    assert stderr.strip() == "", stderr
+
+
+# --------------------------------------------------------------------------- equivalence
+
+def test_python_matches_casadi_on_case2(topo):
+    f = topo.functions
+    columns = topo.case2
+    n_in = len(topo.module.INPUTS)
+    n = columns.shape[0]
+    U, Y = columns[:, :n_in].T, columns[:, n_in:].T
+    _, kf_ref = f.kf_step.mapaccum("kf_run", n)(np.zeros(f.kf_step.size1_in(0)), U, Y)
+    _, efo_ref = f.efo_step.mapaccum("efo_run", n)(np.zeros(f.efo_step.size1_in(0)), Y)
+    kf_ref, efo_ref = np.asarray(kf_ref).ravel(), np.asarray(efo_ref).ravel()
+    kf_py, efo_py, _, _ = topo.py_run("case2")
+    assert relative_error(kf_py, kf_ref) <= EXACT
+    assert relative_error(efo_py, efo_ref) <= EXACT
+    # and the module's batch estimate() is the same filter
+    kf_b, efo_b = topo.module.estimate(*columns.T)
+    assert relative_error(kf_b, kf_ref) <= 1e-9
+    assert relative_error(efo_b, efo_ref) <= 1e-9
+
+
+@pytest.mark.parametrize("language", ["c", "c++"])
+@pytest.mark.parametrize("which", ["case2", "synthetic"])
+def test_c_double_matches_python(topo, which, language):
+    out = topo.c_run(which, language)
+    kf_py, efo_py, _, _ = topo.py_run(which)
+    errors = {"kf_step": relative_error(out[:, 0], kf_py),
+              "efo_step": relative_error(out[:, 1], efo_py),
+              "update+predict vs step": relative_error(out[:, 2], out[:, 0])}
+    assert all(np.isfinite(out).ravel())
+    assert max(errors.values()) <= EXACT, errors
+
+
+@pytest.mark.parametrize("which", ["case2", "synthetic"])
+def test_c_float_within_rounding_bound(topo, which):
+    double, single = topo.c_run(which), topo.c_run(which, real="float")
+    _, _, xs, xis = topo.py_run(which)
+    bound_kf, bound_efo = float_error_bound(topo.module, topo.run(which), xs, xis)
+    err_kf = float(np.max(np.abs(single[:, 0] - double[:, 0])))
+    err_efo = float(np.max(np.abs(single[:, 1] - double[:, 1])))
+    err_split = float(np.max(np.abs(single[:, 2] - double[:, 0])))
+    scale = float(np.max(np.abs(double[:, :2])))
+    report = (f"{topo.name} {which}: |F| <= {scale:.3g} N; float error KF {err_kf:.3g} N "
+              f"(split {err_split:.3g}) <= bound {bound_kf:.3g} N; EFO {err_efo:.3g} N "
+              f"<= bound {bound_efo:.3g} N")
+    print(report)
+    assert err_kf <= bound_kf and err_efo <= bound_efo, report
+    # The split path rounds differently (L, then AD), so it only gets the bound
+    # with a factor 2 for its own extra rounding; it must be as good in practice.
+    assert err_split <= 2 * bound_kf, report
+    # the bound is meaningful: within 0.5 % of the force range (see float_error_bound)
+    assert max(bound_kf, bound_efo) <= 5e-3 * scale, report
+
+
+# --------------------------------------------------------------------------- non-finite
+
+def _with_nan(columns, step, column):
+    bad = columns.copy()
+    bad[step, column] = np.nan
+    return bad
+
+
+@pytest.mark.parametrize("measured_index", [0, 1])
+def test_nonfinite_measurement_c(topo, measured_index):
+    module, n_in = topo.module, len(topo.module.INPUTS)
+    if measured_index >= len(module.MEASURED):
+        pytest.skip("topology has fewer measured signals")
+    columns = topo.case2[:600]
+    step = 400
+    bad = _with_nan(columns, step, n_in + measured_index)
+    binary, _ = topo.binary("nonfinite")
+    out_path = topo.workdir / f"nonfinite_{measured_index}.bin"
+    run_binary(binary, topo.file(f"nan_{measured_index}", bad), out_path)
+    raw = np.fromfile(out_path, dtype=np.float64)
+    width = 6 + len(module.STATES)
+    rows, tail = raw[:-4].reshape(-1, width), raw[-4:]
+    kf, kf_status, split, split_status, efo, efo_status = rows[:, :6].T
+    flag = module.STATUS_MEASUREMENT
+    est = module._ESTIMATED_STATES[0]
+    for status in (kf_status, split_status, efo_status):
+        assert np.all(status[:step] == 0) and np.all(status[step:] == flag)
+    # correction skipped: the KF estimate is the prediction x[k|k-1], which for a
+    # random-walk force state is the previous estimate; the EFO holds its last one
+    assert np.array_equal(module.AD[est], np.eye(len(module.STATES))[est])
+    assert kf[step] == kf[step - 1] and split[step] == split[step - 1]
+    assert efo[step] == efo[step - 1]
+    assert np.isfinite(rows).all(), "filters must stay finite after a NaN sample"
+    # and afterwards they are the filters that skipped that sample (Python does the same)
+    kf_py, efo_py = _python_nonfinite(module, bad)[:2]
+    assert relative_error(kf, kf_py) <= EXACT and relative_error(efo, efo_py) <= EXACT
+    assert relative_error(split, kf) <= EXACT
+    # init clears the status and the state
+    assert np.array_equal(tail, [0.0, 0.0, 0.0, 0.0])
+
+
+def _python_nonfinite(module, columns):
+    n_in = len(module.INPUTS)
+    kf, efo = module.KalmanFilter(), module.ExternalForceObserver()
+    out = np.empty((len(columns), 4))
+    for k, row in enumerate(columns.tolist()):
+        out[k] = kf.step(*row), kf.status, efo.step(*row[n_in:]), efo.status
+    return out[:, 0], out[:, 2], out[:, 1], out[:, 3], kf, efo
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf])
+def test_nonfinite_measurement_python(topo, value):
+    module, n_in = topo.module, len(topo.module.INPUTS)
+    columns = topo.case2[:600].copy()
+    step = 400
+    columns[step, n_in] = value
+    kf, efo, kf_status, efo_status, kf_obj, efo_obj = _python_nonfinite(module, columns)
+    flag = module.STATUS_MEASUREMENT
+    for status in (kf_status, efo_status):
+        assert np.all(status[:step] == 0) and np.all(status[step:] == flag)
+    assert kf[step] == kf[step - 1] and efo[step] == efo[step - 1]
+    assert np.isfinite(kf).all() and np.isfinite(efo).all()
+    assert np.isfinite(kf_obj.x).all() and np.isfinite(efo_obj.xi).all()
+    # update alone reports the same and leaves the state untouched
+    probe = module.KalmanFilter()
+    probe.x = kf_obj.x.copy()
+    before = probe.x.copy()
+    assert probe.update(*([value] * len(module.MEASURED))) == before[module._ESTIMATED_STATES[0]]
+    assert np.array_equal(probe.x, before) and probe.status == flag
+    kf_obj.reset()
+    efo_obj.reset()
+    assert kf_obj.status == 0 and efo_obj.status == 0
+    assert not kf_obj.x.any() and not efo_obj.xi.any()
+
+
+# --------------------------------------------------------------------------- instances
+
+def test_interleaved_instances_are_independent(topo):
+    """Instance A on signal 1 and B on signal 2, called alternately, equal
+    bitwise each run alone: the header keeps no hidden state. The signals have
+    different lengths so that B runs on alone at the end."""
+    one = topo.synthetic[:20_000]
+    two = synthetic_columns(topo.module, topo.derived[2].spec.sensor_steps, n=15_000, seed=7)
+    binary, _ = topo.binary("interleaved")
+    main, _ = topo.binary("main")
+    files = [topo.file("sig1", one), topo.file("sig2", two)]
+    outs = [topo.workdir / f"inter_{tag}.bin" for tag in "AB"]
+    run_binary(binary, *files, *outs)
+    for f, inter in zip(files, outs):
+        alone = topo.workdir / f"alone_{f.stem}.bin"
+        run_binary(main, f, alone)
+        a, b = _read_rows(inter, 3), _read_rows(alone, 3)
+        assert a.shape == b.shape
+        assert a.tobytes() == b.tobytes(), f"{f.stem}: interleaved run differs"
