@@ -282,7 +282,7 @@ def python_run(module, columns, record=False):
     return out[:, 0], out[:, 1], xs, xis
 
 
-def synthetic_columns(module, steps, n=SYNTHETIC_STEPS, seed=0):
+def synthetic_columns(module, steps, n=SYNTHETIC_STEPS, seed=0, with_force=False):
     """A long realistic run: the module's own discrete model (exact for a
     force held over each sample) driven by a force of sinusoids (50 N at
     1 Hz, 10 N at 3.7 Hz) and a motor torque like Case 2's (0.0552 N m at
@@ -304,7 +304,8 @@ def synthetic_columns(module, steps, n=SYNTHETIC_STEPS, seed=0):
         y[k] = module.C @ x
         x = module.AD @ x + module.BD @ u[k]
     q = np.array([steps[name] for name in module.MEASURED])
-    return np.column_stack([u, np.round(y / q) * q])
+    columns = np.column_stack([u, np.round(y / q) * q])
+    return (columns, force) if with_force else columns
 
 
 def _impulse_sum(Phi, c, sources):
@@ -632,3 +633,122 @@ def test_interleaved_instances_are_independent(topo):
         a, b = _read_rows(inter, 3), _read_rows(alone, 3)
         assert a.shape == b.shape
         assert a.tobytes() == b.tobytes(), f"{f.stem}: interleaved run differs"
+
+
+# --------------------------------------------------------------------------- hours of float
+
+LONG_STEPS = 10_000_000        # about 2.8 hours at 1 kHz
+LONG_WINDOW = 1_000_000
+
+
+def _long_run_source(harness):
+    """Float and double observers side by side for LONG_STEPS steps, cycling over
+    a periodic log; per window: max float-double difference (KF, EFO) and the
+    sum of squared errors against the true force (double KF, float KF)."""
+    p, ins, ys = harness.p, harness.inputs, harness.measured
+    cols = len(harness.columns)
+    args = lambda r, names: "".join(f", ({r})row[{harness.columns.index(n)}]" for n in names)  # noqa: E731
+    return f"""#include <stdio.h>
+#include <stdlib.h>
+#define {harness.P}_REAL float
+#include "{p}_observer.h"
+static float f_kf(void *kf, const double *row) {{ return {p}_kf_step(({p}_kf_t *)kf{args("float", ins + ys)}); }}
+static float f_efo(void *efo, const double *row) {{ return {p}_efo_step(({p}_efo_t *)efo{args("float", ys)}); }}
+static void f_init(void *kf, void *efo) {{ {p}_kf_init(({p}_kf_t *)kf); {p}_efo_init(({p}_efo_t *)efo); }}
+static size_t f_sizes[2] = {{ sizeof({p}_kf_t), sizeof({p}_efo_t) }};
+#undef {harness.P}_OBSERVER_H
+#undef {harness.P}_REAL
+#undef {harness.P}_LIT
+#define {harness.P}_REAL double
+#define {p}_real {p}_real_d
+#define {p}_kf_t {p}_kf_t_d
+#define {p}_efo_t {p}_efo_t_d
+#define {p}_kf_init {p}_kf_init_d
+#define {p}_kf_update {p}_kf_update_d
+#define {p}_kf_predict {p}_kf_predict_d
+#define {p}_kf_step {p}_kf_step_d
+#define {p}_efo_init {p}_efo_init_d
+#define {p}_efo_step {p}_efo_step_d
+#include "{p}_observer.h"
+int main(int argc, char **argv)
+{{
+    FILE *in, *out;
+    long n_rows, k;
+    double *rows;
+    void *fkf = malloc(f_sizes[0]), *fefo = malloc(f_sizes[1]);
+    {p}_kf_t dkf;
+    {p}_efo_t defo;
+    double stats[6] = {{0, 0, 0, 0, 0, 0}};
+    if (argc != 4 || !fkf || !fefo) return 2;
+    n_rows = atol(argv[3]);
+    rows = (double *)malloc(sizeof(double) * (size_t)n_rows * {cols + 1});
+    in = fopen(argv[1], "rb");
+    out = fopen(argv[2], "wb");
+    if (!rows || !in || !out) return 3;
+    if (fread(rows, sizeof(double) * {cols + 1}, (size_t)n_rows, in) != (size_t)n_rows) return 4;
+    f_init(fkf, fefo);
+    {p}_kf_init(&dkf);
+    {p}_efo_init(&defo);
+    for (k = 0; k < {LONG_STEPS}L; ++k) {{
+        const double *row = rows + (k % n_rows) * {cols + 1};
+        const double force = row[{cols}];
+        const double kf_f = (double)f_kf(fkf, row), efo_f = (double)f_efo(fefo, row);
+        const double kf_d = {p}_kf_step(&dkf{args("double", ins + ys)});
+        const double efo_d = {p}_efo_step(&defo{args("double", ys)});
+        const double e_kf = kf_f > kf_d ? kf_f - kf_d : kf_d - kf_f;
+        const double e_efo = efo_f > efo_d ? efo_f - efo_d : efo_d - efo_f;
+        if (e_kf > stats[0]) stats[0] = e_kf;
+        if (e_efo > stats[1]) stats[1] = e_efo;
+        stats[2] += (kf_d - force) * (kf_d - force);
+        stats[3] += (kf_f - force) * (kf_f - force);
+        stats[4] += (efo_d - force) * (efo_d - force);
+        stats[5] += (efo_f - force) * (efo_f - force);
+        if ((k + 1) % {LONG_WINDOW} == 0) {{
+            if (fwrite(stats, sizeof stats, 1, out) != 1) return 5;
+            stats[0] = stats[1] = stats[2] = stats[3] = stats[4] = stats[5] = 0;
+        }}
+    }}
+    free(rows); free(fkf); free(fefo);
+    fclose(in);
+    return fclose(out) == 0 ? 0 : 6;
+}}
+"""
+
+
+def test_float_over_hours_stays_within_the_bound(topo):
+    """10^7 steps (2.8 h at 1 kHz) of a periodic realistic run in float and double.
+
+    The log is one 100 s period of the synthetic run after its transient, so
+    the double filters settle into a periodic steady state; the float
+    error bound computed on one period (from zero state, transient included)
+    then covers every later period. Asserted: the float-double difference
+    stays within the bound in every window of 10^6 steps, does not grow,
+    and the RMS errors against the true force are the same in the last
+    window as in the second (no drift)."""
+    module, steps = topo.module, topo.derived[2].spec.sensor_steps
+    period = SYNTHETIC_STEPS
+    full, force = synthetic_columns(module, steps, n=period + 20_000, with_force=True)
+    columns, force = full[-period:], force[-period:]
+    _, _, xs, xis = python_run(module, columns, record=True)
+    bound_kf, bound_efo = float_error_bound(module, columns, xs, xis)
+    binary, _ = compile_harness(_long_run_source(topo.harness), topo.workdir, "long",
+                                topo.name, real="double")
+    data = topo.workdir / "long_in.bin"
+    np.ascontiguousarray(np.column_stack([columns, force]), dtype=np.float64).tofile(data)
+    out = topo.workdir / "long_out.bin"
+    proc = subprocess.run([str(binary), str(data), str(out), str(period)], capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    stats = np.fromfile(out, dtype=np.float64).reshape(-1, 6)
+    assert stats.shape[0] == LONG_STEPS // LONG_WINDOW
+    rms = np.sqrt(stats[:, 2:] / LONG_WINDOW)  # KF double, KF float, EFO double, EFO float
+    report = (f"{topo.name}: 10^7 float steps, max |float - double| KF {stats[:, 0].max():.3g} N "
+              f"(bound {bound_kf:.3g}), EFO {stats[:, 1].max():.3g} N (bound {bound_efo:.3g}); "
+              f"RMS error vs true force, window 2 -> 10: KF {rms[1, 1]:.4f} -> {rms[-1, 1]:.4f} N, "
+              f"EFO {rms[1, 3]:.4f} -> {rms[-1, 3]:.4f} N")
+    print(report)
+    assert np.all(stats[:, 0] <= bound_kf) and np.all(stats[:, 1] <= bound_efo), report
+    assert stats[-1, 0] <= 1.5 * stats[1, 0] + 1e-9, report   # no growth
+    assert stats[-1, 1] <= 1.5 * stats[1, 1] + 1e-9, report
+    np.testing.assert_allclose(rms[-1, [0, 2]], rms[1, [0, 2]], rtol=1e-6)  # double: periodic
+    np.testing.assert_allclose(rms[-1, [1, 3]], rms[1, [1, 3]], rtol=1e-2)  # float: no drift
