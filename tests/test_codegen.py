@@ -30,7 +30,6 @@ rows of doubles.
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import shutil
 import subprocess
@@ -45,7 +44,7 @@ from rfsea_gen.numeric import build_functions
 from rfsea_gen.observers import design
 from rfsea_gen.simulate import CASES, simulate
 
-from conftest import ROOT, SHIPPED, derivation
+from conftest import ROOT, SHIPPED, derivation, generated_module
 
 GENERATED = ROOT / "generated"
 WARNINGS = ["-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wshadow", "-Wconversion",
@@ -67,15 +66,6 @@ def _compiler(language):
         if name and shutil.which(name):
             return shutil.which(name)
     return None
-
-
-def load_module(name):
-    """Import ``generated/<name>/<name>_observer.py`` by path, without touching sys.path."""
-    path = GENERATED / name / f"{name}_observer.py"
-    spec = importlib.util.spec_from_file_location(f"_generated_{name}_observer", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def relative_error(a, b):
@@ -406,7 +396,7 @@ class Topology:
 
     def __init__(self, name, workdir):
         self.name, self.workdir = name, workdir
-        self.module = load_module(name)
+        self.module = generated_module(name)
         self.harness = Harness(name, self.module)
         self._binaries = {}
 

@@ -1,6 +1,5 @@
 """Generated artefacts: up to date, reproducible, atomic, and equal to the reference."""
 
-import importlib.util
 import json
 import re
 import os
@@ -18,17 +17,9 @@ from rfsea_gen.numeric import build_functions
 from rfsea_gen.observers import design
 from rfsea_gen.simulate import CASES, simulate
 
-from conftest import DERIVE, ROOT, SHIPPED, derivation
+from conftest import DERIVE, ROOT, SHIPPED, derivation, generated_module
 
 GENERATED = ROOT / "generated"
-
-
-def _module(name):
-    path = GENERATED / name / f"{name}_observer.py"
-    spec = importlib.util.spec_from_file_location(f"generated_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -67,7 +58,7 @@ def test_byte_identical_across_hash_seeds(tmp_path):
         outputs.append({p.relative_to(out): p.read_bytes() for p in sorted(out.rglob("*"))
                         if p.is_file()})
     assert outputs[0] == outputs[1]
-    assert len(outputs[0]) == 3 * len(SHIPPED)
+    assert len(outputs[0]) == sum(len(artefacts(n)) for n in SHIPPED)
 
 
 def test_failing_generation_leaves_output_untouched(tmp_path, capsys):
@@ -114,7 +105,7 @@ def test_python_module_matches_casadi_reference(name):
     d = derivation(name)
     designs = design(d.topology, numeric_model(d))
     fn = build_functions(d, designs)
-    mod = _module(name)
+    mod = generated_module(name)
     rng = np.random.default_rng(7)
     kf, efo = mod.KalmanFilter(), mod.ExternalForceObserver()
     x = np.zeros(len(mod.STATES))
@@ -138,7 +129,7 @@ def test_batch_estimate_equals_the_classes(name):
     d = derivation(name)
     designs = design(d.topology, numeric_model(d))
     run = simulate(designs, numeric_model(derivation("rfsea")), CASES["paper-2"])
-    mod = _module(name)
+    mod = generated_module(name)
     torque = CASES["paper-2"].torque(run.t)
     # a long log: the Case 2 run, repeated with a growing offset on the motor angle
     reps = 30
@@ -153,7 +144,7 @@ def test_batch_estimate_equals_the_classes(name):
 
 
 def test_batch_estimate_rejects_bad_logs():
-    mod = _module("rfsea")
+    mod = generated_module("rfsea")
     with pytest.raises(ValueError, match="equal length"):
         mod.estimate(np.zeros(10), np.zeros(10), np.zeros(9))
     with pytest.raises(ValueError, match="finite"):
