@@ -10,6 +10,7 @@ identifier in both Python and C.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import keyword
 import math
@@ -184,6 +185,7 @@ class Topology:
     observer: ObserverSpec | None
     source_sha256: str
     raw: Mapping[str, Any] = field(repr=False)
+    source_text: str = field(default="", repr=False)
 
     def coordinate(self, name: str) -> Coordinate:
         return next(c for c in self.coordinates if c.name == name)
@@ -217,7 +219,8 @@ class Topology:
             if name not in raw.get("parameters", {}):
                 raise TopologyError(self.path, f"parameters.{name}", "no such parameter")
             raw["parameters"][name]["value"] = value
-        return _build(self.path, raw, self.source_sha256)
+        return dataclasses.replace(_build(self.path, raw, self.source_sha256),
+                                   source_text=self.source_text)
 
 
 def _copy_tables(table):
@@ -259,7 +262,8 @@ def loads(data: bytes | str, path: str | Path = "<string>") -> Topology:
         raise TopologyError(path, "file", "not UTF-8 text") from None
     except tomllib.TOMLDecodeError as err:
         raise TopologyError(path, "toml", f"syntax error: {err}") from None
-    return _build(path, raw, hashlib.sha256(data).hexdigest())
+    return dataclasses.replace(_build(path, raw, hashlib.sha256(data).hexdigest()),
+                               source_text=data.decode("utf-8"))
 
 
 def time_derivative(expression: sp.Expr, coordinates, order: int = 1) -> sp.Expr:

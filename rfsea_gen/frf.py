@@ -1,0 +1,266 @@
+"""Frequency responses of a numeric model: every input to every coordinate.
+
+The responses are evaluated from the second-order matrices
+(:meth:`rfsea_gen.model.Model.transfer`). Resonances are the model's
+underdamped poles, the eigenvalues of the non-augmented state matrix
+``[[0, I], [-M^-1 K, -M^-1 C]]``; antiresonances are the underdamped zeros
+of each response's numerator polynomial (from ``scipy.signal.ss2tf``).
+A pole and a zero that coincide cancel and are reported in neither list.
+Each is reported as a frequency ``|p| / 2 pi`` in Hz and a damping ratio
+``-Re(p) / |p|``; only complex pairs (``Im p > 0``) count.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import Model
+
+__all__ = ["Mode", "Response", "FrequencyResponse", "frequency_grid", "state_space",
+           "poles", "numerator", "zeros", "modes", "frequency_response", "figure", "report_lines",
+           "DEFAULT_BAND", "DEFAULT_POINTS"]
+
+#: Default band in Hz and number of log-spaced points.
+DEFAULT_BAND = (0.5, 200.0)
+DEFAULT_POINTS = 600
+#: Relative size below which a (frequency-scaled) numerator coefficient is
+#: numerical noise from leading-coefficient cancellation.
+COEFFICIENT_TOLERANCE = 1e-8
+#: Relative distance at which a pole and a zero cancel.
+CANCEL_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class Mode:
+    """An underdamped pole or zero pair: frequency ``|p|/2pi`` and damping ``-Re p/|p|``."""
+
+    frequency_hz: float
+    damping: float
+
+
+@dataclass(frozen=True)
+class Response:
+    """One input -> coordinate response with its resonances and antiresonances."""
+
+    input: str
+    output: str
+    resonances: tuple[Mode, ...]
+    antiresonances: tuple[Mode, ...]
+
+    def as_dict(self) -> dict:
+        return {"input": self.input, "output": self.output,
+                "resonances_hz": [m.frequency_hz for m in self.resonances],
+                "resonance_damping": [m.damping for m in self.resonances],
+                "antiresonances_hz": [m.frequency_hz for m in self.antiresonances],
+                "antiresonance_damping": [m.damping for m in self.antiresonances]}
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """Responses of one model over a frequency grid.
+
+    ``values[k, i, j]`` is the response of coordinate ``outputs[i]`` to
+    input ``inputs[j]`` at ``freq_hz[k]``.
+    """
+
+    name: str
+    freq_hz: np.ndarray
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    values: np.ndarray
+    poles: np.ndarray
+    responses: tuple[Response, ...]
+
+    def response(self, output: str, input: str) -> Response:
+        return next(r for r in self.responses if r.output == output and r.input == input)
+
+    def as_dict(self) -> dict:
+        return {"topology": self.name, "responses": [r.as_dict() for r in self.responses]}
+
+
+def frequency_grid(fmin: float = DEFAULT_BAND[0], fmax: float = DEFAULT_BAND[1],
+                   points: int = DEFAULT_POINTS) -> np.ndarray:
+    """Log-spaced frequencies in Hz from ``fmin`` to ``fmax``.
+
+    Raises
+    ------
+    ValueError
+        Unless ``0 < fmin < fmax`` (both finite) and ``points >= 2``.
+    """
+    if not (np.isfinite(fmin) and np.isfinite(fmax)) or fmin <= 0 or fmax <= 0:
+        raise ValueError(f"the band must be positive and finite (got {fmin:g} to {fmax:g} Hz)")
+    if fmin >= fmax:
+        raise ValueError(f"fmin must be below fmax (got {fmin:g} >= {fmax:g} Hz)")
+    if points < 2:
+        raise ValueError(f"need at least 2 points (got {points})")
+    return np.logspace(np.log10(fmin), np.log10(fmax), points)
+
+
+def state_space(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Non-augmented ``A``, ``B`` (all inputs), ``C`` (all coordinates)."""
+    n = model.n_dof
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -np.linalg.solve(model.mass, model.stiffness)
+    A[n:, n:] = -np.linalg.solve(model.mass, model.damping)
+    B = np.vstack([np.zeros((n, len(model.all_inputs))), np.linalg.solve(model.mass, model.forcing)])
+    C = np.hstack([model.embedding, np.zeros_like(model.embedding)])
+    return A, B, C
+
+
+def poles(model: Model) -> np.ndarray:
+    """The model's poles: eigenvalues of the non-augmented state matrix."""
+    return np.linalg.eigvals(state_space(model)[0])
+
+
+def numerator(model: Model, output: str, input: str) -> np.ndarray:
+    """Numerator coefficients (descending powers of s) over the monic ``det(sI - A)``.
+
+    Leading coefficients that are numerical noise are removed: a coefficient
+    counts when, scaled by the frequency scale ``w0^power`` (``w0`` the largest
+    pole magnitude), it is above ``COEFFICIENT_TOLERANCE`` of the largest.
+    """
+    from scipy import signal
+
+    A, B, C = state_space(model)
+    i, j = model.coordinates.index(output), model.all_inputs.index(input)
+    num, _ = signal.ss2tf(A, B[:, [j]], C[[i]], np.zeros((1, 1)))
+    coefficients = np.asarray(num[0], dtype=float)
+    p = np.abs(poles(model))
+    w0 = p.max() if p.size and p.max() > 0 else 1.0
+    scaled = np.abs(coefficients) * w0 ** np.arange(len(coefficients) - 1, -1, -1)
+    keep = scaled >= COEFFICIENT_TOLERANCE * scaled.max(initial=0.0)
+    if not keep.any():
+        return np.zeros(1)
+    return coefficients[int(np.argmax(keep)):]
+
+
+def zeros(model: Model, output: str, input: str) -> np.ndarray:
+    """Finite zeros of one response (roots of its cleaned numerator)."""
+    num = numerator(model, output, input)
+    if len(num) < 2 or not np.any(num):
+        return np.zeros(0, dtype=complex)
+    return np.roots(num).astype(complex)
+
+
+def modes(roots) -> tuple[Mode, ...]:
+    """The underdamped pairs among ``roots`` (one per pair), by frequency."""
+    roots = np.asarray(roots, dtype=complex)
+    pairs = [r for r in roots if r.imag > 1e-9 * abs(r)]
+    return tuple(sorted((Mode(float(abs(r) / (2 * np.pi)), float(-r.real / abs(r)))
+                         for r in pairs), key=lambda m: m.frequency_hz))
+
+
+def _cancel(pole_roots, zero_roots):
+    """Drop pole/zero pairs that coincide (relative distance ``CANCEL_TOLERANCE``)."""
+    p, z = list(pole_roots), list(zero_roots)
+    for zero in list(z):
+        match = next((q for q in p if abs(q - zero) <= CANCEL_TOLERANCE * max(abs(q), 1e-300)),
+                     None)
+        if match is not None:
+            p.remove(match)
+            z.remove(zero)
+    return np.array(p, dtype=complex), np.array(z, dtype=complex)
+
+
+def frequency_response(model: Model, freq_hz=None) -> FrequencyResponse:
+    """Every input -> coordinate response over ``freq_hz`` (default band and grid)."""
+    freq_hz = frequency_grid() if freq_hz is None else np.asarray(freq_hz, dtype=float)
+    values = model.transfer(2j * np.pi * freq_hz)
+    p = poles(model)
+    responses = []
+    for j, inp in enumerate(model.all_inputs):
+        for i, out in enumerate(model.coordinates):
+            kept_p, kept_z = _cancel(p, zeros(model, out, inp))
+            responses.append(Response(inp, out, modes(kept_p), modes(kept_z)))
+    return FrequencyResponse(model.name, freq_hz, tuple(model.all_inputs),
+                             tuple(model.coordinates), values, p, tuple(responses))
+
+
+# --------------------------------------------------------------------------- plot
+
+
+def _panels(inputs, outputs, topology) -> list[tuple[str, str, bool]]:
+    """``(input, output, as velocity)`` per plotted response.
+
+    A known input's collocated coordinate (the one it acts on) is shown as a
+    velocity, as in the paper's Figs. 5 and 7 (motor torque -> motor velocity);
+    everything else as a position.
+    """
+    acts_on = {u.name: {str(s) for s in u.acts_on.free_symbols} for u in topology.inputs}
+    estimated = {u.name for u in topology.inputs if u.estimated}
+    return [(inp, out, inp not in estimated and out in acts_on[inp])
+            for inp in inputs for out in outputs]
+
+
+def _phase_deg(g):
+    """Unwrapped phase in degrees, starting in [-270, 90) so overlays line up."""
+    phase = np.degrees(np.unwrap(np.angle(g)))
+    return phase - 360.0 * np.floor((phase[0] + 270.0) / 360.0)
+
+
+def figure(results: list[tuple[FrequencyResponse, object]], title: str = ""):
+    """Bode plots of the first result's responses, the others overlaid.
+
+    ``results`` holds ``(FrequencyResponse, topology)`` pairs. Rows are
+    magnitude (dB) and phase (degrees) per input; columns the coordinates.
+    A compared model without a response of the same name is left out of
+    that panel.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    first, top = results[0]
+    panels = _panels(first.inputs, first.outputs, top)
+    n_in, n_out = len(first.inputs), len(first.outputs)
+    fig, axes = plt.subplots(2 * n_in, n_out, figsize=(4.2 * n_out, 2.4 * 2 * n_in),
+                             squeeze=False, sharex=True)
+    for k, (inp, out, velocity) in enumerate(panels):
+        row, col = 2 * (k // n_out), k % n_out
+        mag, phase = axes[row, col], axes[row + 1, col]
+        for fr, _ in results:
+            if inp not in fr.inputs or out not in fr.outputs:
+                continue
+            g = fr.values[:, fr.outputs.index(out), fr.inputs.index(inp)]
+            if velocity:
+                g = g * 2j * np.pi * fr.freq_hz
+            mag.semilogx(fr.freq_hz, 20 * np.log10(np.abs(g)), label=fr.name)
+            phase.semilogx(fr.freq_hz, _phase_deg(g), label=fr.name)
+        label = f"{out}_dot/{inp}" if velocity else f"{out}/{inp}"
+        mag.set_title(label, fontsize=9)
+        mag.set_ylabel("magnitude [dB]", fontsize=8)
+        phase.set_ylabel("phase [deg]", fontsize=8)
+        phase.set_xlabel("frequency [Hz]", fontsize=8)
+        for ax in (mag, phase):
+            ax.grid(True, which="both", alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+
+# --------------------------------------------------------------------------- text
+
+
+def _mode_text(modes_):
+    return ", ".join(f"{m.frequency_hz:.4g} Hz (zeta {m.damping:.3g})" for m in modes_) or "-"
+
+
+def report_lines(fr: FrequencyResponse) -> list[str]:
+    """A readable table of every response's resonances and antiresonances."""
+    scale = np.abs(fr.poles).max(initial=0.0)
+    real = [f"{p.real if abs(p) > 1e-12 * scale else 0.0:.4g}" for p in fr.poles
+            if abs(p.imag) <= 1e-9 * abs(p)]
+    lines = [f"{fr.name}: frequency responses, {fr.freq_hz[0]:g}-{fr.freq_hz[-1]:g} Hz "
+             f"({len(fr.freq_hz)} log-spaced points)",
+             f"  poles: {_mode_text(modes(fr.poles))}; real: {', '.join(real) or '-'} rad/s",
+             f"  {'response':<16} {'resonances':<32} antiresonances"]
+    for r in fr.responses:
+        lines.append(f"  {r.output + '/' + r.input:<16} {_mode_text(r.resonances):<32} "
+                     f"{_mode_text(r.antiresonances)}")
+    return lines
