@@ -11,6 +11,8 @@ import numpy as np
 import sympy as sp
 
 from . import __version__
+from .control import ControlError
+from .identify import IdentifyError
 from .topology import TopologyError
 
 __all__ = ["main", "UsageError"]
@@ -218,9 +220,12 @@ def render_topology(path):
     from .model import numeric_model
     from .observers import design
 
+    from .control import design_controller
+
     d = _load(path)
     designs = design(d.topology, numeric_model(d))
-    return render(context(designs, d.topology, d))
+    controller = design_controller(designs.model, designs)
+    return render(context(designs, d.topology, d, controller))
 
 
 def cmd_generate(args) -> int:
@@ -269,6 +274,8 @@ def cmd_simulate(args) -> int:
     missing = [y for y in designs.model.outputs if y not in plant.coordinates]
     if missing:
         raise UsageError(f"--plant {args.plant}: has no coordinate {missing[0]} to measure")
+    if args.control or args.profile or args.impedance or args.integrator:
+        return _simulate_closed_loop(args, designs, plant)
     cases = list(CASES) if args.case == "all" else [args.case]
     results = {c: simulate(designs, plant, CASES[c]) for c in cases}
     if args.plot:
@@ -287,6 +294,104 @@ def cmd_simulate(args) -> int:
         print(f"  {c}: {r.case.description}; RMS error after {r.case.settle:g} s:")
         for name, label in (("spring", "spring force"), ("efo", "EFO"), ("kf", "KF")):
             print(f"    {label:13s} {r.rms[name]:8.3f} N")
+    return 0
+
+
+def _impedance_option(text):
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise UsageError(f"--impedance {text!r}: expected M_g,B_g,K_g (three finite numbers)")
+    return values
+
+
+def _simulate_closed_loop(args, designs, plant) -> int:
+    """``simulate --control/--profile``: the XY stage, both axes, under control."""
+    from .control import design_controller, figure, mode, profile, simulate_stage
+    from .emit import save_figure
+
+    name = args.control or ("impedance-low" if args.impedance else "open")
+    impedance = _impedance_option(args.impedance) if args.impedance else None
+    if impedance is not None and not name.startswith("impedance"):
+        raise UsageError(f"--impedance applies to the impedance modes, not --control {name}")
+    ctl = design_controller(designs.model, designs)
+    m = mode(name, impedance)
+    prof = profile(args.profile or ("paper-1" if args.case == "all" else args.case), ctl)
+    results = simulate_stage(designs, ctl, plant, m, prof, args.integrator or "exact")
+    if args.plot:
+        save_figure(figure(results, f"{designs.model.name}: {m.name}, {prof.description}"),
+                    args.plot)
+    if args.json:
+        print(json.dumps({"observer": designs.model.name, "plant": plant.name,
+                          "control": m.name, "profile": prof.name,
+                          "description": prof.description, "settle_s": prof.settle,
+                          "sample_time": ctl.sample_time,
+                          "axes": {a: {"rms": r.rms, "mean_error": r.mean_error}
+                                   for a, r in results.items()}}, indent=2))
+        return 0
+    print(f"XY stage, two {plant.name} axes, control {m.name}, {1 / ctl.sample_time:g} Hz, "
+          f"quantised encoders; profile {prof.name}: {prof.description}")
+    for a, r in results.items():
+        print(f"  axis {a}: RMS (mean) error of the estimates after {r.settle:g} s:")
+        for key, label in (("spring", "spring force"), ("efo", "EFO"), ("kf", "KF")):
+            print(f"    {label:13s} {r.rms[key]:8.3f} N  ({r.mean_error[key]:+.3f} N)")
+    return 0
+
+
+# --------------------------------------------------------------------------- frf
+
+
+def cmd_frf(args) -> int:
+    from pathlib import Path
+
+    from .emit import save_figure
+    from .frf import figure, frequency_grid, frequency_response, report_lines
+    from .model import numeric_model
+
+    try:
+        freq = frequency_grid(args.fmin, args.fmax)
+    except ValueError as err:
+        raise UsageError(f"--fmin/--fmax: {err}") from None
+    if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg"):
+        raise UsageError(f"--plot {args.plot}: the file name must end in .png or .svg")
+    derivations = [_load(args.topology, args.param)] + [_load(p) for p in args.compare]
+    results = [(frequency_response(numeric_model(d), freq), d.topology) for d in derivations]
+    if args.plot:
+        names = ", ".join(fr.name for fr, _ in results)
+        save_figure(figure(results, f"frequency responses: {names}"), args.plot)
+    if args.json:
+        out = results[0][0].as_dict()
+        if args.compare:
+            out["compare"] = [fr.as_dict() for fr, _ in results[1:]]
+        print(json.dumps(out, indent=2))
+        return 0
+    for k, (fr, _) in enumerate(results):
+        print(("\n" if k else "") + "\n".join(report_lines(fr)))
+    return 0
+
+
+# --------------------------------------------------------------------------- identify
+
+
+def cmd_identify(args) -> int:
+    from pathlib import Path
+
+    from .emit import write_text_atomic
+    from .identify import identified_text, identify, read_frf, report_lines
+
+    d = _load(args.topology)
+    data = read_frf(args.frf)
+    result = identify(d, data, args.fit)
+    if args.write:  # validated in full before anything is written
+        write_text_atomic(Path(args.write), identified_text(d.topology, result.parameters))
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=2))
+        return 0
+    print("\n".join(report_lines(result, d.topology.name, data)))
+    if args.write:
+        print(f"  written to {args.write}")
     return 0
 
 
@@ -330,7 +435,45 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--plant", help="plant topology, if it differs from the observers' model")
     sim.add_argument("--json", action="store_true")
     sim.add_argument("--plot", metavar="FILE", help="save estimates and errors (PNG or SVG)")
+    sim.add_argument("--control", choices=["open", "zero-force", "impedance-low",
+                                           "impedance-middle", "impedance-high"],
+                     help="closed-loop XY stage (both axes) under this control mode")
+    sim.add_argument("--profile", metavar="NAME|FILE.csv",
+                     help="external force: paper-1, paper-2, push, stepping or a CSV with "
+                          "columns t, F_ext[, F_ext_y] (implies the closed-loop stage)")
+    sim.add_argument("--impedance", metavar="M_G,B_G,K_G",
+                     help="custom impedance for the impedance modes (checked for stability)")
+    sim.add_argument("--integrator", choices=["exact", "ivp"],
+                     help="plant integration of the closed-loop stage: exact discretisation "
+                          "(default) or solve_ivp per sample")
     sim.set_defaults(run=cmd_simulate)
+
+    frf = sub.add_parser("frf", help="frequency responses of every input to every coordinate, "
+                         "with resonances and antiresonances")
+    frf.add_argument("topology")
+    frf.add_argument("--compare", action="append", default=[], metavar="OTHER.toml",
+                     help="overlay another topology (repeatable; --param does not apply to it)")
+    frf.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    frf.add_argument("--plot", metavar="FILE", help="save Bode plots (PNG or SVG)")
+    frf.add_argument("--fmin", type=float, default=0.5, metavar="HZ",
+                     help="lowest frequency (default 0.5 Hz)")
+    frf.add_argument("--fmax", type=float, default=200.0, metavar="HZ",
+                     help="highest frequency (default 200 Hz)")
+    frf.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                     help="override a parameter value of TOPOLOGY (repeatable)")
+    frf.set_defaults(run=cmd_frf)
+
+    ident = sub.add_parser("identify", help="fit parameters to measured frequency responses")
+    ident.add_argument("topology", help="topology file; its values are the starting point")
+    ident.add_argument("--frf", required=True, metavar="DATA.csv",
+                       help="measured FRFs: freq_hz and <output>/<input>_re/_im "
+                            "(or _mag_db/_phase_deg) columns")
+    ident.add_argument("--fit", action="extend", nargs="+", default=[], metavar="NAME",
+                       help="parameters to fit (default: all not marked fixed)")
+    ident.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    ident.add_argument("--write", metavar="OUT.toml",
+                       help="write the topology file with the identified values")
+    ident.set_defaults(run=cmd_identify)
     return p
 
 
@@ -338,7 +481,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (TopologyError, UsageError) as err:
+    except (TopologyError, UsageError, IdentifyError, ControlError) as err:
         print(f"rfsea-gen: error: {err}", file=sys.stderr)
         return 2
     except BrokenPipeError:

@@ -34,6 +34,8 @@ def artefacts(name: str) -> list[tuple[str, str]]:
     return [
         ("observer.h.j2", f"{name}/{name}_observer.h"),
         ("observer.py.j2", f"{name}/{name}_observer.py"),
+        ("control.h.j2", f"{name}/{name}_control.h"),
+        ("control.py.j2", f"{name}/{name}_control.py"),
         ("context.json.j2", f"{name}/{name}_context.json"),
     ]
 
@@ -97,8 +99,12 @@ def _matrix(matrix) -> list:
 # --------------------------------------------------------------------------- context
 
 
-def context(designs: Designs, topology, derivation) -> dict:
-    """The template context: everything the templates print, already printed."""
+def context(designs: Designs, topology, derivation, controller=None) -> dict:
+    """The template context: everything the templates print, already printed.
+
+    ``controller`` is the :class:`~rfsea_gen.control.ControllerDesign`; it is
+    designed here from ``designs`` when not given.
+    """
     m, kf, efo = designs.model, designs.kalman, designs.efo
     n_x, n_y = kf.Ad.shape[0], kf.C.shape[0]
     n_e = len(m.estimated)
@@ -125,7 +131,8 @@ def context(designs: Designs, topology, derivation) -> dict:
         "outputs": [{"name": y, "index": j, "unit": units[y],
                      "step": literal(designs.spec.sensor_steps[y])}
                     for j, y in enumerate(m.outputs)],
-        "estimated": [{"name": e, "index": k, "state": estimate_index[k], "unit": units[e]}
+        "estimated": [{"name": e, "index": k, "state": estimate_index[k], "unit": units[e],
+                       "random_walk": _predicts_itself(kf, estimate_index[k])}
                       for k, e in enumerate(m.estimated)],
         "parameters": [{"name": p.name, "value": literal(p.value), "unit": comment_text(p.unit_text)}
                        for p in topology.parameters],
@@ -161,7 +168,61 @@ def context(designs: Designs, topology, derivation) -> dict:
             "spectral_radius": literal(float(np.max(np.abs(efo.poles)))),
         },
     }
+    ctx["control"] = _control_context(designs, controller)
     return _sorted(ctx)
+
+
+def _linear_text(row, names):
+    """``c0 a + c1 b`` for the nonzero coefficients of ``row`` (for comments)."""
+    terms = [f"{literal(v)}*{n}" for v, n in zip(row, names) if v != 0]
+    return " + ".join(terms).replace("+ -", "- ") or "0"
+
+
+def _control_context(designs: Designs, controller=None) -> dict:
+    """The force/impedance controller (``rfsea_gen.control``), printed."""
+    from .control import IMPEDANCES, design_controller
+
+    m = designs.model
+    ctl = controller if controller is not None else design_controller(m, designs)
+    names = list(m.outputs)
+    hz = 1 / (2 * np.pi)
+    iA, iB, iC, iD = ctl.impedance_A, ctl.impedance_B, ctl.impedance_C, ctl.impedance_D
+    lA, lB, lC, lD = ctl.loop_A, ctl.loop_B, ctl.loop_C, ctl.loop_D
+
+    def loop_terms(Arow, Brow):
+        return (_terms(Arow, "loop") + _terms(Brow[:1], "force_ref", ["F_r_"])
+                + _terms(Brow[1:], "measured", names))
+    return {
+        "load": ctl.load,
+        "load_text": _linear_text(ctl.c_load, names),
+        "force_text": _linear_text(ctl.c_force, names),
+        "Kn": literal(ctl.nominal.gain), "wn_hz": literal(ctl.nominal.wn * hz),
+        "zeta_n": literal(ctl.nominal.zeta), "kp": literal(ctl.gains["kp"]),
+        "kd": literal(ctl.gains["kd"]), "tau_d": literal(ctl.gains["tau_d"]),
+        "wc_hz": literal(ctl.gains["wc"] * hz), "wd_hz": literal(ctl.gains["wd"] * hz),
+        "n_imp": iA.shape[0], "n_loop": lA.shape[0],
+        "impedances": [{"name": k, "M_g": literal(v[0]), "B_g": literal(v[1]),
+                        "K_g": literal(v[2])} for k, v in IMPEDANCES.items()],
+        "load_terms": _terms(ctl.c_load, "measured", names),
+        "imp_out": [{"index": i, "terms": _terms(iC[i], "imp") + _terms(iD[i], "load", ["x_l_"])}
+                    for i in range(iC.shape[0])],
+        "imp_next": [{"index": i, "terms": _terms(iA[i], "imp")
+                      + _terms(iB[i], "load", ["x_l_"])} for i in range(iA.shape[0])],
+        "loop_out": loop_terms(lC[0], lD[0]),
+        "loop_next": [{"index": i, "terms": loop_terms(lA[i], lB[i])}
+                      for i in range(lA.shape[0])],
+        "C_LOAD": [literal(v) for v in ctl.c_load], "C_FORCE": [literal(v) for v in ctl.c_force],
+        "IMP_A": _matrix(iA), "IMP_B": _matrix(iB), "IMP_C": _matrix(iC), "IMP_D": _matrix(iD),
+        "LOOP_A": _matrix(lA), "LOOP_B": _matrix(lB), "LOOP_C": _matrix(lC),
+        "LOOP_D": _matrix(lD),
+    }
+
+
+def _predicts_itself(kf, i) -> bool:
+    """True when state i's prediction is exactly itself (Ad row = e_i, Bd row = 0)."""
+    unit = np.zeros(kf.Ad.shape[1])
+    unit[i] = 1.0
+    return bool(np.array_equal(kf.Ad[i], unit) and not np.any(kf.Bd[i]))
 
 
 def _sorted(value):

@@ -54,8 +54,10 @@ __all__ = [
     "zoh", "van_loan", "tustin", "POLE_MARGIN",
 ]
 
-#: Observer poles must lie inside a circle of radius 1 - POLE_MARGIN.
-POLE_MARGIN = 1e-6
+#: Observer poles must lie inside a circle of radius 1 - POLE_MARGIN: a pole
+#: closer to the unit circle makes an observer that forgets its errors over
+#: thousands of samples and drifts with rounding.
+POLE_MARGIN = 1e-3
 
 
 @dataclass(frozen=True)
@@ -248,9 +250,10 @@ def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
     poles = np.linalg.eigvals(Ad @ (np.eye(len(Ad)) - M @ C))
     radius = float(np.max(np.abs(poles)))
     if not np.all(np.isfinite(P)) or radius >= 1 - POLE_MARGIN:
-        fail("observer.noise", "the Riccati equation has no stabilising solution: the "
-                               f"filter's slowest pole has |z| = {radius:.9f}, not inside "
-                               f"1 - {POLE_MARGIN:g}; every marginal mode needs process noise")
+        fail("observer.noise", f"the Kalman filter's slowest pole has |z| = {radius:.9f}, not "
+                               f"inside 1 - {POLE_MARGIN:g}: the Riccati equation has no "
+                               "stabilising solution, or one too slow to trust; every marginal "
+                               "mode needs enough process noise")
     return KalmanDesign(T, Ad, Bd, C, Qd, R, P, M, poles)
 
 
@@ -321,5 +324,9 @@ def design_efo(model: Model, spec: ObserverSpec, fail) -> EFODesign:
     if np.abs(dc_discrete - dc_continuous).max() > 1e-9 * scale:
         fail("observer.q_filter", "the discrete EFO's DC gain differs from the continuous one")
     poles = np.linalg.eigvals(Af)
+    if np.max(np.abs(poles)) >= 1 - POLE_MARGIN:
+        fail("observer.q_filter.cutoff_hz", f"{spec.q_cutoff_hz:g} Hz puts the EFO's poles at "
+                                            f"|z| = {np.max(np.abs(poles)):.6f}, not inside "
+                                            f"1 - {POLE_MARGIN:g}: raise the cut-off")
     return EFODesign(spec.sample_time, spec.q_order, spec.q_cutoff_hz, operator, Af, bf[:, 0],
                      G, H, dc_continuous, poles)

@@ -647,6 +647,7 @@ static float f_efo(void *efo, const double *row) {{ return {p}_efo_step(({p}_efo
 static void f_init(void *kf, void *efo) {{ {p}_kf_init(({p}_kf_t *)kf); {p}_efo_init(({p}_efo_t *)efo); }}
 static size_t f_sizes[2] = {{ sizeof({p}_kf_t), sizeof({p}_efo_t) }};
 #undef {harness.P}_OBSERVER_H
+#undef {harness.P}_REAL_DEFINED
 #undef {harness.P}_REAL
 #undef {harness.P}_LIT
 #define {harness.P}_REAL double

@@ -258,3 +258,18 @@ def test_cppcheck_is_clean(tmp_path):
         assert proc.returncode == 0, proc.stderr
         findings = [ln for ln in proc.stderr.splitlines() if re.search(r"\b(error|warning|style)\b", ln)]
         assert findings == [], "\n".join(findings)
+
+
+@pytest.mark.parametrize("order", [("observer", "control"), ("control", "observer")])
+@pytest.mark.parametrize("language", [["-std=c99"], ["-x", "c++", "-std=c++11"]])
+@pytest.mark.parametrize("real", ["float", "double"])
+def test_headers_combine_in_either_order(tmp_path, order, language, real):
+    cc = tool("cc" if language[0] == "-std=c99" else "c++")
+    for name in SHIPPED:
+        src = tmp_path / f"{name}.c"
+        src.write_text(f"#define {name.upper()}_REAL {real}\n"
+                       + "".join(f'#include "{name}_{kind}.h"\n' for kind in order)
+                       + f"int main(void) {{ {name}_kf_t kf; {name}_kf_init(&kf); "
+                       f"return (int)kf.status; }}\n")
+        run([cc, *language, *[f for f in HOST if f != "-std=c99"],
+             f"-I{ROOT / 'generated' / name}", str(src), "-o", str(tmp_path / name)])

@@ -174,10 +174,16 @@ def test_observer_section_is_needed_for_design():
 
 def test_explicit_covariances_override(designs):
     n = designs.kalman.Ad.shape[0]
-    spec = dataclasses.replace(designs.spec, process=tuple(tuple(r) for r in np.eye(n)),
-                               measurement=((1e-6, 0.0), (0.0, 1e-10)))
+    process = np.diag([1e-8, 1e-12, 1e-2, 1e-6, 1e3][:n])
+    spec = dataclasses.replace(designs.spec, process=tuple(tuple(r) for r in process),
+                               measurement=((1e-8, 0.0), (0.0, 1e-12)))
     d = derivation(designs.model.name)
     top = dataclasses.replace(d.topology, observer=spec)
     other = design(top, designs.model)
-    np.testing.assert_array_equal(other.kalman.R, [[1e-6, 0], [0, 1e-10]])
+    np.testing.assert_array_equal(other.kalman.R, [[1e-8, 0], [0, 1e-12]])
     assert not np.allclose(other.kalman.M, designs.kalman.M)
+
+
+def test_q_filter_too_slow_for_the_sample_time():
+    err = _design_error(_mutated("cutoff_hz = 25.0", "cutoff_hz = 0.01"))
+    assert err.key == "observer.q_filter.cutoff_hz" and "raise the cut-off" in err.message

@@ -38,8 +38,11 @@
  * FSEA_STATUS_INPUT. Flags stay set until the next init.
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
- * -Wconversion -Wdouble-promotion, as C and as C++. Never build it with
- * -ffast-math: the non-finite test relies on IEEE arithmetic.
+ * -Wconversion -Wdouble-promotion, as C and as C++ (with ASan and UBSan too),
+ * and for Cortex-M4F with arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb
+ * -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os (float: no double-precision or libm
+ * calls). Never build it with -ffast-math: the non-finite test relies on
+ * IEEE arithmetic.
  */
 #ifndef FSEA_OBSERVER_H
 #define FSEA_OBSERVER_H
@@ -48,6 +51,8 @@
 extern "C" {
 #endif
 
+#ifndef FSEA_REAL_DEFINED
+#define FSEA_REAL_DEFINED
 #ifndef FSEA_REAL
 #define FSEA_REAL double
 #endif
@@ -67,6 +72,7 @@ typedef FSEA_REAL fsea_real;
 #endif
 /* true for finite values, false for NaN and infinities (IEEE arithmetic) */
 #define FSEA_FINITE(v) ((v) - (v) == (v) - (v))
+#endif
 
 #define FSEA_TS 0.001  /* sample time, s */
 #define FSEA_N_STATES 5
@@ -139,15 +145,19 @@ static inline void fsea_kf_predict(fsea_kf_t *kf, fsea_real tau_m)
 static inline fsea_real fsea_kf_step(fsea_kf_t *kf, fsea_real tau_m, fsea_real theta_m, fsea_real x_s)
 {
     fsea_real estimate_;
-    if (!(FSEA_FINITE(theta_m) && FSEA_FINITE(x_s))) {
-        kf->status |= FSEA_STATUS_MEASUREMENT;
-        estimate_ = kf->x[4];
-        fsea_kf_predict(kf, tau_m);
-        return estimate_;
-    }
-    if (!FSEA_FINITE(tau_m)) {
-        kf->status |= FSEA_STATUS_INPUT;
-        tau_m = FSEA_LIT(0.0, 0.0);
+    /* one test on the fast path: v - v is 0 for finite v, NaN otherwise */
+    const fsea_real finite_ = (tau_m - tau_m) + (theta_m - theta_m) + (x_s - x_s);
+    if (!FSEA_FINITE(finite_)) {
+        if (!(FSEA_FINITE(theta_m) && FSEA_FINITE(x_s))) {
+            kf->status |= FSEA_STATUS_MEASUREMENT;
+            estimate_ = kf->x[4];
+            fsea_kf_predict(kf, tau_m);
+            return estimate_;
+        }
+        if (!FSEA_FINITE(tau_m)) {
+            kf->status |= FSEA_STATUS_INPUT;
+            tau_m = FSEA_LIT(0.0, 0.0);
+        }
     }
     {
         const fsea_real e0_ = theta_m - (kf->x[0]);
@@ -157,7 +167,7 @@ static inline fsea_real fsea_kf_step(fsea_kf_t *kf, fsea_real tau_m, fsea_real t
         const fsea_real x2_ = ((-FSEA_LIT(0.3557956877819785, 3.5579568e-01) * kf->x[0] + FSEA_LIT(2794.4193318396597, 2.7944194e+03) * kf->x[1]) + (FSEA_LIT(0.9904409529358658, 9.9044096e-01) * kf->x[2] + FSEA_LIT(1.7897641598209697, 1.7897642) * kf->x[3])) + ((FSEA_LIT(3.0172607461839895e-05, 3.0172607e-05) * kf->x[4] + FSEA_LIT(1059.3668832782655, 1.059367e+03) * e0_) + (-FSEA_LIT(3600.6156364611197, 3.6006157e+03) * e1_ + FSEA_LIT(155.50665682114672, 1.5550665e+02) * tau_m));
         const fsea_real x3_ = ((FSEA_LIT(0.0008130373733928889, 8.130374e-04) * kf->x[0] - FSEA_LIT(6.385595530627752, 6.3855953) * kf->x[1]) + (FSEA_LIT(5.20658664675191e-07, 5.2065866e-07) * kf->x[2] + FSEA_LIT(0.9868606053465939, 9.8686063e-01) * kf->x[3])) + ((FSEA_LIT(4.517961480753418e-05, 4.5179615e-05) * kf->x[4] + FSEA_LIT(0.04914730959658471, 4.9147308e-02) * e0_) + (FSEA_LIT(375.52941988133665, 3.7552942e+02) * e1_ + FSEA_LIT(3.0172607461839895e-05, 3.0172607e-05) * tau_m));
         const fsea_real x4_ = (kf->x[4] + FSEA_LIT(215.84156958110665, 2.1584157e+02) * e0_) + (FSEA_LIT(1727259.2441850922, 1.7272592e+06) * e1_);
-        estimate_ = kf->x[4] + (FSEA_LIT(215.84156958110665, 2.1584157e+02) * e0_ + FSEA_LIT(1727259.2441850922, 1.7272592e+06) * e1_);
+        estimate_ = x4_;  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
         kf->x[0] = x0_;
         kf->x[1] = x1_;
         kf->x[2] = x2_;

@@ -38,8 +38,11 @@
  * RFSEA_STATUS_INPUT. Flags stay set until the next init.
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
- * -Wconversion -Wdouble-promotion, as C and as C++. Never build it with
- * -ffast-math: the non-finite test relies on IEEE arithmetic.
+ * -Wconversion -Wdouble-promotion, as C and as C++ (with ASan and UBSan too),
+ * and for Cortex-M4F with arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb
+ * -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os (float: no double-precision or libm
+ * calls). Never build it with -ffast-math: the non-finite test relies on
+ * IEEE arithmetic.
  */
 #ifndef RFSEA_OBSERVER_H
 #define RFSEA_OBSERVER_H
@@ -48,6 +51,8 @@
 extern "C" {
 #endif
 
+#ifndef RFSEA_REAL_DEFINED
+#define RFSEA_REAL_DEFINED
 #ifndef RFSEA_REAL
 #define RFSEA_REAL double
 #endif
@@ -67,6 +72,7 @@ typedef RFSEA_REAL rfsea_real;
 #endif
 /* true for finite values, false for NaN and infinities (IEEE arithmetic) */
 #define RFSEA_FINITE(v) ((v) - (v) == (v) - (v))
+#endif
 
 #define RFSEA_TS 0.001  /* sample time, s */
 #define RFSEA_N_STATES 5
@@ -139,15 +145,19 @@ static inline void rfsea_kf_predict(rfsea_kf_t *kf, rfsea_real tau_m)
 static inline rfsea_real rfsea_kf_step(rfsea_kf_t *kf, rfsea_real tau_m, rfsea_real theta_m, rfsea_real x_s)
 {
     rfsea_real estimate_;
-    if (!(RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s))) {
-        kf->status |= RFSEA_STATUS_MEASUREMENT;
-        estimate_ = kf->x[4];
-        rfsea_kf_predict(kf, tau_m);
-        return estimate_;
-    }
-    if (!RFSEA_FINITE(tau_m)) {
-        kf->status |= RFSEA_STATUS_INPUT;
-        tau_m = RFSEA_LIT(0.0, 0.0);
+    /* one test on the fast path: v - v is 0 for finite v, NaN otherwise */
+    const rfsea_real finite_ = (tau_m - tau_m) + (theta_m - theta_m) + (x_s - x_s);
+    if (!RFSEA_FINITE(finite_)) {
+        if (!(RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s))) {
+            kf->status |= RFSEA_STATUS_MEASUREMENT;
+            estimate_ = kf->x[4];
+            rfsea_kf_predict(kf, tau_m);
+            return estimate_;
+        }
+        if (!RFSEA_FINITE(tau_m)) {
+            kf->status |= RFSEA_STATUS_INPUT;
+            tau_m = RFSEA_LIT(0.0, 0.0);
+        }
     }
     {
         const rfsea_real e0_ = theta_m - (kf->x[0]);
@@ -157,7 +167,7 @@ static inline rfsea_real rfsea_kf_step(rfsea_kf_t *kf, rfsea_real tau_m, rfsea_r
         const rfsea_real x2_ = ((RFSEA_LIT(1889.604247883899, 1.8896042e+03) * kf->x[1] + RFSEA_LIT(0.9906736347264647, 9.9067366e-01) * kf->x[2]) + (RFSEA_LIT(1.0647987923333337, 1.0647988) * kf->x[3] + RFSEA_LIT(0.006093568103566889, 6.093568e-03) * kf->x[4])) + ((RFSEA_LIT(1057.554569575543, 1.0575546e+03) * e0_ + RFSEA_LIT(12531.349907986863, 1.253135e+04) * e1_) + (RFSEA_LIT(152.85323664721227, 1.5285324e+02) * tau_m));
         const rfsea_real x3_ = ((-RFSEA_LIT(4.558571733783779, 4.558572) * kf->x[1] + RFSEA_LIT(2.4195569443660226e-08, 2.419557e-08) * kf->x[2]) + (RFSEA_LIT(0.9883816185551386, 9.883816e-01) * kf->x[3] + RFSEA_LIT(3.054814581648685e-05, 3.0548144e-05) * kf->x[4])) + ((-RFSEA_LIT(0.05615012502549536, 5.6150123e-02) * e0_ + RFSEA_LIT(301.4342508835922, 3.0143427e+02) * e1_) + (-RFSEA_LIT(0.01336826493020091, 1.3368265e-02) * tau_m));
         const rfsea_real x4_ = (kf->x[4] + RFSEA_LIT(245.54123586898143, 2.4554123e+02) * e0_) + (RFSEA_LIT(1828486.529235495, 1.8284865e+06) * e1_);
-        estimate_ = kf->x[4] + (RFSEA_LIT(245.54123586898143, 2.4554123e+02) * e0_ + RFSEA_LIT(1828486.529235495, 1.8284865e+06) * e1_);
+        estimate_ = x4_;  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
         kf->x[0] = x0_;
         kf->x[1] = x1_;
         kf->x[2] = x2_;

@@ -38,8 +38,11 @@
  * RFSEA_TWOMASS_STATUS_INPUT. Flags stay set until the next init.
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
- * -Wconversion -Wdouble-promotion, as C and as C++. Never build it with
- * -ffast-math: the non-finite test relies on IEEE arithmetic.
+ * -Wconversion -Wdouble-promotion, as C and as C++ (with ASan and UBSan too),
+ * and for Cortex-M4F with arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb
+ * -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os (float: no double-precision or libm
+ * calls). Never build it with -ffast-math: the non-finite test relies on
+ * IEEE arithmetic.
  */
 #ifndef RFSEA_TWOMASS_OBSERVER_H
 #define RFSEA_TWOMASS_OBSERVER_H
@@ -48,6 +51,8 @@
 extern "C" {
 #endif
 
+#ifndef RFSEA_TWOMASS_REAL_DEFINED
+#define RFSEA_TWOMASS_REAL_DEFINED
 #ifndef RFSEA_TWOMASS_REAL
 #define RFSEA_TWOMASS_REAL double
 #endif
@@ -67,6 +72,7 @@ typedef RFSEA_TWOMASS_REAL rfsea_twomass_real;
 #endif
 /* true for finite values, false for NaN and infinities (IEEE arithmetic) */
 #define RFSEA_TWOMASS_FINITE(v) ((v) - (v) == (v) - (v))
+#endif
 
 #define RFSEA_TWOMASS_TS 0.001  /* sample time, s */
 #define RFSEA_TWOMASS_N_STATES 5
@@ -139,15 +145,19 @@ static inline void rfsea_twomass_kf_predict(rfsea_twomass_kf_t *kf, rfsea_twomas
 static inline rfsea_twomass_real rfsea_twomass_kf_step(rfsea_twomass_kf_t *kf, rfsea_twomass_real tau_m, rfsea_twomass_real theta_m, rfsea_twomass_real x_s)
 {
     rfsea_twomass_real estimate_;
-    if (!(RFSEA_TWOMASS_FINITE(theta_m) && RFSEA_TWOMASS_FINITE(x_s))) {
-        kf->status |= RFSEA_TWOMASS_STATUS_MEASUREMENT;
-        estimate_ = kf->x[4];
-        rfsea_twomass_kf_predict(kf, tau_m);
-        return estimate_;
-    }
-    if (!RFSEA_TWOMASS_FINITE(tau_m)) {
-        kf->status |= RFSEA_TWOMASS_STATUS_INPUT;
-        tau_m = RFSEA_TWOMASS_LIT(0.0, 0.0);
+    /* one test on the fast path: v - v is 0 for finite v, NaN otherwise */
+    const rfsea_twomass_real finite_ = (tau_m - tau_m) + (theta_m - theta_m) + (x_s - x_s);
+    if (!RFSEA_TWOMASS_FINITE(finite_)) {
+        if (!(RFSEA_TWOMASS_FINITE(theta_m) && RFSEA_TWOMASS_FINITE(x_s))) {
+            kf->status |= RFSEA_TWOMASS_STATUS_MEASUREMENT;
+            estimate_ = kf->x[4];
+            rfsea_twomass_kf_predict(kf, tau_m);
+            return estimate_;
+        }
+        if (!RFSEA_TWOMASS_FINITE(tau_m)) {
+            kf->status |= RFSEA_TWOMASS_STATUS_INPUT;
+            tau_m = RFSEA_TWOMASS_LIT(0.0, 0.0);
+        }
     }
     {
         const rfsea_twomass_real e0_ = theta_m - (kf->x[0]);
@@ -157,7 +167,7 @@ static inline rfsea_twomass_real rfsea_twomass_kf_step(rfsea_twomass_kf_t *kf, r
         const rfsea_twomass_real x2_ = ((RFSEA_TWOMASS_LIT(2796.8164293389173, 2.7968164e+03) * kf->x[1] + RFSEA_TWOMASS_LIT(0.9906687538665404, 9.906688e-01) * kf->x[2]) + (RFSEA_TWOMASS_LIT(1.3963207972151945, 1.3963208) * kf->x[3] + RFSEA_TWOMASS_LIT(1.3713939750701257e-05, 1.371394e-05) * kf->x[4])) + ((RFSEA_TWOMASS_LIT(1059.3248004287098, 1.0593248e+03) * e0_ - RFSEA_TWOMASS_LIT(4516.725308758316, 4.516725e+03) * e1_) + (RFSEA_TWOMASS_LIT(155.510583255408, 1.5551059e+02) * tau_m));
         const rfsea_twomass_real x3_ = ((-RFSEA_TWOMASS_LIT(4.489016950581928, 4.489017) * kf->x[1] - RFSEA_TWOMASS_LIT(1.1579277716054575e-07, 1.1579278e-07) * kf->x[2]) + (RFSEA_TWOMASS_LIT(0.9875172120582414, 9.8751724e-01) * kf->x[3] + RFSEA_TWOMASS_LIT(2.9238882600500836e-05, 2.9238883e-05) * kf->x[4])) + ((-RFSEA_TWOMASS_LIT(0.09693660919613142, 9.6936606e-02) * e0_ + RFSEA_TWOMASS_LIT(292.15475587570245, 2.9215475e+02) * e1_) + (-RFSEA_TWOMASS_LIT(0.019786462181386046, 1.9786462e-02) * tau_m));
         const rfsea_twomass_real x4_ = (kf->x[4] + RFSEA_TWOMASS_LIT(232.2774436749353, 2.3227745e+02) * e0_) + (RFSEA_TWOMASS_LIT(1847506.2591184315, 1.8475062e+06) * e1_);
-        estimate_ = kf->x[4] + (RFSEA_TWOMASS_LIT(232.2774436749353, 2.3227745e+02) * e0_ + RFSEA_TWOMASS_LIT(1847506.2591184315, 1.8475062e+06) * e1_);
+        estimate_ = x4_;  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
         kf->x[0] = x0_;
         kf->x[1] = x1_;
         kf->x[2] = x2_;

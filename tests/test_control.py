@@ -1,0 +1,351 @@
+"""Force and impedance control of the XY stage (the paper's Section IV)."""
+
+import importlib.util
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from rfsea_gen import control as ctl_mod
+from rfsea_gen.cli import main
+from rfsea_gen.control import (IMPEDANCES, MODES, PUSH_SPEED, ControlError, check_stability,
+                               design_controller, mode, profile, realised_impedance,
+                               simulate_axis)
+from rfsea_gen.model import numeric_model
+from rfsea_gen.observers import design
+
+from conftest import DERIVE, ROOT, SHIPPED, derivation
+
+_setups = {}
+
+
+def setup(name="rfsea"):
+    if name not in _setups:
+        d = derivation(name)
+        m = numeric_model(d)
+        designs = design(d.topology, m)
+        _setups[name] = (m, designs, design_controller(m, designs))
+    return _setups[name]
+
+
+def zero(t):
+    return np.zeros_like(np.asarray(t, float))
+
+
+# --------------------------------------------------------------------------- design
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("control", MODES)
+def test_every_mode_is_stable_on_every_topology(name, control):
+    m, designs, ctl = setup(name)
+    eig = check_stability(ctl, m, designs, mode(control))
+    assert np.max(np.abs(eig)) <= 1 + 1e-12
+
+
+def test_nominal_model_sign_comes_from_the_model():
+    m, designs, ctl = setup()
+    # x_s / tau_m is negative at low frequency for the RFSEA: so is P_n's gain
+    A, b, _, Cy = ctl_mod._free_plant(m, designs)
+    s = 2j * np.pi * 0.05
+    P = ctl.c_force @ Cy @ np.linalg.solve(s * np.eye(len(A)) - A, b)
+    assert ctl.nominal.gain < 0 and P.real < 0
+    assert ctl.nominal.gain == pytest.approx(P.real, rel=0.05)
+    assert ctl.nominal.wn / (2 * np.pi) == pytest.approx(10.75, abs=0.05)
+    assert ctl.load == "x_l"
+    assert (ctl.load_mass, ctl.load_damping) == pytest.approx((22.0, 200.0), rel=1e-9)
+
+
+@pytest.mark.parametrize("impedance", [(100.0, 700.0, -2000.0), (-50.0, 700.0, 2000.0),
+                                       (100.0, 700.0, 1e7), (100.0, -500.0, 2000.0)])
+def test_unstable_impedance_is_detected(impedance):
+    m, designs, ctl = setup()
+    with pytest.raises(ControlError, match="unstable"):
+        check_stability(ctl, m, designs, mode("impedance-low", impedance))
+
+
+def test_unstable_impedance_on_the_command_line_exits_2_before_simulating(capsys, monkeypatch):
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("simulated an unstable loop")
+    monkeypatch.setattr(ctl_mod, "simulate_axis", no_simulation)
+    code = main(["simulate", str(DERIVE / "rfsea.toml"), "--control", "impedance-low",
+                 "--impedance", "100,700,-2000", "--profile", "push"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert "impedance-low" in err and "K_g=-2000" in err and "unstable" in err
+
+
+@pytest.mark.parametrize("bad", ["1,2", "a,b,c", "1,2,nan"])
+def test_bad_impedance_option(capsys, bad):
+    assert main(["simulate", str(DERIVE / "rfsea.toml"), "--control", "impedance-low",
+                 "--impedance", bad]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+# --------------------------------------------------------------------------- the paper's effects
+
+
+def test_zero_force_push_spring_error_is_the_load_friction_and_observers_unbiased():
+    m, designs, ctl = setup()
+    prof = profile("push", ctl)
+    r = simulate_axis(designs, ctl, m, mode("zero-force"), prof.force_x, prof.torque, 6.0,
+                      prof.settle)
+    settled = r.t >= prof.settle
+    speed = np.polyfit(r.t[settled], r.load_position[settled], 1)[0]
+    assert speed == pytest.approx(PUSH_SPEED, rel=0.02)
+    B_l = m.parameters["B_l"]
+    # the spring force is controlled to zero while the hand pushes with B_l * v
+    assert -r.mean_error["spring"] == pytest.approx(B_l * speed, rel=0.10)
+    assert abs(r.mean_error["kf"]) < 0.5 and abs(r.mean_error["efo"]) < 0.5
+    assert r.rms["kf"] < 0.5 and r.rms["efo"] < 1.0
+
+
+@pytest.mark.parametrize("level", list(IMPEDANCES))
+def test_realised_impedance_matches_the_design(level):
+    """F_ext / x_l from slow sinusoids against
+    Z_exp = K_g + D(s) (B_g s + M_g s^2) + M_l s^2 + B_l s (the load's own
+    dynamics are not compensated; D is the differentiator's filter), within 2 %
+    and 1 degree; and against the plain K_g + (B_g + B_l) s + (M_g + M_l) s^2
+    within 2 % at 0.2 Hz."""
+    m, designs, ctl = setup()
+    M_g, B_g, K_g = IMPEDANCES[level]
+    M_l, B_l = m.parameters["M_l"], m.parameters["B_l"]
+    wd = ctl.gains["wd"]
+    for hz in (0.2, 0.5, 1.0):
+        def force(t, hz=hz):
+            return 20.0 * np.sin(2 * np.pi * hz * np.asarray(t, float))
+        start = 2.0 if hz > 0.3 else 5.0
+        r = simulate_axis(designs, ctl, m, mode(f"impedance-{level}"), force, zero,
+                          start + 3 / hz, 1.0)
+        Z = realised_impedance(r, hz, start)
+        s = 2j * np.pi * hz
+        D = wd**2 / (s + wd) ** 2
+        expected = K_g + D * (B_g * s + M_g * s**2) + M_l * s**2 + B_l * s
+        assert abs(Z / expected) == pytest.approx(1.0, abs=0.02), (level, hz, Z, expected)
+        assert abs(np.angle(Z / expected, deg=True)) < 1.0, (level, hz, Z, expected)
+        if hz == 0.2:
+            plain = K_g + (B_g + B_l) * s + (M_g + M_l) * s**2
+            assert abs(Z / plain) == pytest.approx(1.0, abs=0.02), (level, Z, plain)
+
+
+def test_observers_track_under_every_mode_and_the_spring_force_does_not():
+    m, designs, ctl = setup()
+    prof = profile("paper-1", ctl)
+    for name in ("zero-force", "impedance-low"):
+        r = simulate_axis(designs, ctl, m, mode(name), prof.force_x, prof.torque,
+                          prof.duration, prof.settle)
+        assert r.rms["kf"] < 2.0 and r.rms["efo"] < 4.0, r.rms
+        assert r.rms["spring"] > 3 * r.rms["kf"], r.rms
+
+
+# --------------------------------------------------------------------------- integration
+
+
+def test_exact_discretisation_matches_solve_ivp():
+    """Piecewise-linear force with breakpoints on the sample grid: the exact
+    path (ZOH torque, FOH force) equals solve_ivp per sample to ~1e-9."""
+    m, designs, ctl = setup()
+    tk = np.array([0.0, 0.05, 0.1, 0.2, 0.25, 0.3])
+    fk = np.array([0.0, 30.0, -10.0, 15.0, 15.0, 0.0])
+
+    def force(t):
+        return np.interp(t, tk, fk)
+
+    runs = {integ: simulate_axis(designs, ctl, m, mode("impedance-middle"), force, zero, 0.3,
+                                 0.0, integrator=integ, quantise=False)
+            for integ in ("exact", "ivp")}
+    a, b = runs["exact"].coordinates, runs["ivp"].coordinates
+    scale = np.abs(b).max(axis=0)
+    assert np.max(np.abs(a - b) / scale) < 2e-9
+    tau_a, tau_b = runs["exact"].torque, runs["ivp"].torque
+    assert np.max(np.abs(tau_a - tau_b)) < 2e-9 * np.abs(tau_b).max()
+
+
+def test_quantised_closed_loop_feeds_only_quantised_samples():
+    m, designs, ctl = setup()
+    prof = profile("stepping", ctl)
+    r = simulate_axis(designs, ctl, m, mode("impedance-high"), prof.force_x, prof.torque, 1.0,
+                      0.5)
+    steps = np.array([designs.spec.sensor_steps[y] for y in m.outputs])
+    ratios = r.measurements / steps
+    np.testing.assert_allclose(ratios, np.round(ratios), atol=1e-6)
+    # the estimate the controller's spring-force uses is the quantised one
+    np.testing.assert_allclose(r.estimates["spring"], r.measurements @ ctl.c_force)
+
+
+# --------------------------------------------------------------------------- profiles and CLI
+
+
+@pytest.mark.parametrize("content, message", [
+    ("time,F\n0,1\n1,2\n", "missing column 't'"),
+    ("t,F_ext\n0,1\n1,x\n", "not a number"),
+    ("t,F_ext\n0,1\n0,2\n", "increase strictly"),
+    ("t,F_ext\n", "no data rows"),
+    ("t,F_ext\n0,1\n1,inf\n", "not finite"),
+])
+def test_csv_profile_errors(tmp_path, capsys, content, message):
+    path = tmp_path / "force.csv"
+    path.write_text(content)
+    assert main(["simulate", str(DERIVE / "rfsea.toml"), "--control", "zero-force",
+                 "--profile", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and str(path) in err
+
+
+def test_missing_csv_and_unknown_profile(capsys, tmp_path):
+    for bad in (str(tmp_path / "absent.csv"), "jogging"):
+        assert main(["simulate", str(DERIVE / "rfsea.toml"), "--profile", bad]) == 2
+        assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_csv_profile_runs_both_axes(tmp_path, capsys):
+    path = tmp_path / "force.csv"
+    path.write_text("t,F_ext,F_ext_y\n0,0,0\n0.5,20,-10\n1.5,20,-10\n2.0,0,0\n")
+    assert main(["simulate", str(DERIVE / "rfsea.toml"), "--control", "impedance-high",
+                 "--profile", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["axes"]) == {"x", "y"}
+    for axis in out["axes"].values():
+        assert set(axis["rms"]) == {"spring", "efo", "kf"}
+        assert axis["rms"]["kf"] < 3.0
+
+
+def test_simulate_json_shape_and_plot(tmp_path, capsys):
+    plot = tmp_path / "stage.png"
+    assert main(["simulate", str(DERIVE / "rfsea.toml"), "--control", "zero-force",
+                 "--profile", "push", "--json", "--plot", str(plot)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["control"] == "zero-force" and out["profile"] == "push"
+    assert out["axes"]["x"]["mean_error"]["spring"] == pytest.approx(-200 * PUSH_SPEED,
+                                                                      rel=0.1)
+    assert out["axes"]["y"]["mean_error"]["spring"] == pytest.approx(-100 * PUSH_SPEED,
+                                                                      rel=0.1)
+    assert plot.stat().st_size > 0
+
+
+def test_open_loop_case_path_unchanged(capsys):
+    assert main(["simulate", str(DERIVE / "rfsea.toml"), "--case", "paper-1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "cases" in out and "paper-1" in out["cases"]
+
+
+# --------------------------------------------------------------------------- generated code
+
+_HARNESS = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "rfsea_observer.h"
+#include "rfsea_control.h"
+int main(int argc, char **argv)
+{
+    rfsea_ctl_t ctl;
+    double ref, a, b;
+    unsigned int mode;
+    if (argc != 5) return 2;
+    mode = (unsigned int)atoi(argv[1]);
+    rfsea_ctl_init(&ctl, mode, (rfsea_real)atof(argv[2]), (rfsea_real)atof(argv[3]),
+                   (rfsea_real)atof(argv[4]));
+    while (scanf("%lf %lf %lf", &ref, &a, &b) == 3) {
+        rfsea_real tau = rfsea_ctl_step(&ctl, (rfsea_real)ref, (rfsea_real)a, (rfsea_real)b);
+        printf("%.17g\n", (double)tau);
+    }
+    return 0;
+}
+"""
+
+FLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wshadow",
+         "-Wconversion", "-Wdouble-promotion"]
+
+
+def _closed_loop_run():
+    m, designs, ctl = setup()
+    prof = profile("stepping", ctl)
+    return simulate_axis(designs, ctl, m, mode("impedance-middle"), prof.force_x, prof.torque,
+                         2.0, 0.5)
+
+
+def _compile(tmp_path, real, cxx):
+    compiler = shutil.which("c++" if cxx else "cc")
+    if compiler is None:
+        pytest.skip("no C/C++ compiler")
+    src = tmp_path / ("h.cpp" if cxx else "h.c")
+    src.write_text(_HARNESS if real == "double" else "#define RFSEA_REAL float\n" + _HARNESS)
+    exe = tmp_path / f"h_{real}_{int(cxx)}"
+    flags = [f for f in FLAGS if not (cxx and f == "-std=c99")] + (["-std=c++11"] if cxx else [])
+    subprocess.run([compiler, *flags, "-I", str(ROOT / "generated" / "rfsea"), str(src), "-o",
+                    str(exe)], check=True, capture_output=True, text=True)
+    return exe
+
+
+# The simulation folds the impedance gains into one controller matrix, the
+# generated code applies them at run time: the rounding differs, by 3.5e-12 of
+# the peak torque on this run (the derivative terms cancel heavily). Against
+# each other the generated C and the Python twin agree to 1.2e-12 (tested at 3e-12).
+SIM_TOL = 1e-11
+
+
+def _twin():
+    spec = importlib.util.spec_from_file_location(
+        "rfsea_control", ROOT / "generated" / "rfsea" / "rfsea_control.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("real, cxx, tol", [("double", False, SIM_TOL), ("double", True, SIM_TOL),
+                                            ("float", False, 2e-3)])
+def test_generated_c_controller_matches_the_simulation(tmp_path, real, cxx, tol):
+    r = _closed_loop_run()
+    exe = _compile(tmp_path, real, cxx)
+    M_g, B_g, K_g = IMPEDANCES["middle"]
+    lines = "".join(f"{float(ref)!r} {float(y[0])!r} {float(y[1])!r}\n" for ref, y in zip(r.reference,
+                                                                      r.measurements))
+    out = subprocess.run([str(exe), "2", repr(M_g), repr(B_g), repr(K_g)], input=lines,
+                         capture_output=True, text=True, check=True).stdout
+    tau = np.array([float(v) for v in out.split()])
+    scale = np.abs(r.torque_ctl).max()
+    assert len(tau) == len(r.torque_ctl)
+    assert np.max(np.abs(tau - r.torque_ctl)) <= tol * scale
+    if real == "double":
+        c = _twin().Controller("impedance", *IMPEDANCES["middle"])
+        twin = np.array([c.step(ref, *y) for ref, y in zip(r.reference, r.measurements)])
+        assert np.max(np.abs(tau - twin)) <= 3e-12 * scale
+
+
+def test_generated_python_controller_matches_the_simulation():
+    module = _twin()
+    r = _closed_loop_run()
+    c = module.Controller("impedance", *module.IMPEDANCES["middle"])
+    tau = np.array([c.step(ref, *y) for ref, y in zip(r.reference, r.measurements)])
+    assert np.max(np.abs(tau - r.torque_ctl)) <= SIM_TOL * np.abs(r.torque_ctl).max()
+    ref_impl = ctl_mod.Controller(setup()[2], mode("impedance-middle"))
+    tau2 = np.array([ref_impl.step(ref, *y) for ref, y in zip(r.reference, r.measurements)])
+    assert np.max(np.abs(tau2 - r.torque_ctl)) <= SIM_TOL * np.abs(r.torque_ctl).max()
+    # open mode passes the torque through; a non-finite sample holds the command
+    o = module.Controller("open")
+    assert o.step(0.25, 0.0, 0.0) == 0.25
+    assert c.step(float("nan"), 0.0, 0.0) == c.tau and c.status == module.STATUS_INVALID
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_generated_headers_compile_together(tmp_path, name):
+    compiler = shutil.which("cc")
+    if compiler is None:
+        pytest.skip("no C compiler")
+    for real in ("double", "float"):
+        src = tmp_path / f"{name}_{real}.c"
+        src.write_text(f"#define {name.upper()}_REAL {real}\n"
+                       f'#include "{name}_observer.h"\n#include "{name}_control.h"\n'
+                       f'#include "{name}_control.h"\n'
+                       f"int main(void) {{ {name}_ctl_t c; {name}_ctl_init(&c, "
+                       f"{name.upper()}_CTL_ZERO_FORCE, 0, 0, 0); "
+                       f"return (int)({name}_ctl_step(&c, 0, 0, 0) != 0); }}\n")
+        subprocess.run([compiler, *FLAGS, "-I", str(ROOT / "generated" / name), str(src), "-o",
+                        str(tmp_path / f"{name}_{real}")], check=True, capture_output=True)
+        alone = tmp_path / f"{name}_{real}_alone.c"
+        alone.write_text(src.read_text().replace(f'#include "{name}_observer.h"\n', ""))
+        subprocess.run([compiler, *FLAGS, "-I", str(ROOT / "generated" / name), str(alone),
+                        "-o", str(tmp_path / f"{name}_{real}_alone")], check=True,
+                       capture_output=True)
