@@ -395,6 +395,30 @@ def cmd_identify(args) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- report
+
+
+def cmd_report(args) -> int:
+    from pathlib import Path
+
+    from .emit import save_figure, write_text_atomic
+    from .report import build_report, to_html, to_markdown
+
+    d = _load(args.topology)
+    rendered = render_topology(args.topology)
+    files = [(f"generated/{name}", len(text.encode("utf-8")))
+             for name, text in sorted(rendered.items())]
+    report = build_report(d, files, progress=lambda m: print(m, file=sys.stderr, flush=True))
+    out = Path(args.out)
+    for name, fig in report.figures.items():
+        for suffix in (".png", ".svg"):
+            save_figure(fig, out / f"{name}{suffix}")
+    write_text_atomic(out / "report.md", to_markdown(report))
+    write_text_atomic(out / "report.html", to_html(report))
+    print(f"report in {out}/: report.html, report.md and {2 * len(report.figures)} figures")
+    return 0
+
+
 # --------------------------------------------------------------------------- main
 
 
@@ -474,6 +498,12 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--write", metavar="OUT.toml",
                        help="write the topology file with the identified values")
     ident.set_defaults(run=cmd_identify)
+
+    rep = sub.add_parser("report", help="write a derivation report (HTML and Markdown) "
+                         "a reviewer can read top to bottom")
+    rep.add_argument("topology")
+    rep.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    rep.set_defaults(run=cmd_report)
     return p
 
 

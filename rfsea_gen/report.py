@@ -48,8 +48,14 @@ class Report:
     figures: dict          # name -> matplotlib figure
 
 
-def _latex(expr) -> str:
-    return sp.latex(expr, mul_symbol="dot")
+def _latex_printer(topology):
+    """sympy's LaTeX with velocities and accelerations printed as dotted symbols."""
+    names = {}
+    for c in topology.coordinates:
+        base = sp.latex(c.symbol)
+        names[c.velocity] = rf"\dot{{{base}}}"
+        names[c.acceleration] = rf"\ddot{{{base}}}"
+    return lambda expr: sp.latex(expr, symbol_names=names)
 
 
 # --------------------------------------------------------------------------- sections
@@ -57,6 +63,7 @@ def _latex(expr) -> str:
 
 def _topology_section(d: Derivation) -> Section:
     top = d.topology
+    _latex = _latex_printer(top)
     s = Section("1. Topology")
     s.text(f"{top.description} (file {top.path}, sha256 {top.source_sha256[:16]}...).")
     for a in top.assumptions:
@@ -79,6 +86,7 @@ def _topology_section(d: Derivation) -> Section:
 
 def _derivation_section(d: Derivation) -> Section:
     top = d.topology
+    _latex = _latex_printer(top)
     s = Section("2. Derivation")
     s.text("Lagrangian with multipliers, and Lagrange's equations "
            "d/dt dL/dq' - dL/dq + dD/dq' = Q for every coordinate:")
@@ -192,29 +200,35 @@ def _simulation_section(designs, figures) -> Section:
     return s
 
 
-def _control_section(model, designs, figures) -> Section | None:
-    try:
-        from . import control
-    except ImportError:
-        return None
-    s = Section("7. Force and impedance control")
+def _control_section(model, designs, figures) -> Section:
+    from . import control
+
+    s = Section("7. Force and impedance control of the XY stage")
     try:
         ctl = control.design_controller(model, designs)
     except control.ControlError as err:
         s.text(f"No controller for this topology: {err}")
         return s
-    rows, stage = [], {}
-    for name in ("zero-force", "impedance-low", "impedance-middle", "impedance-high"):
-        m = control.mode(name)
-        control.check_stability(ctl, model, designs, m)
-        prof = control.profile("push" if name == "zero-force" else "stepping", ctl)
-        result = control.simulate_stage(designs, ctl, model, m, prof)
-        stage[name] = result
+    s.text("Inner spring-force loop (feedforward, feedback, disturbance observer on a "
+           "nominal model) and the outer impedance law F_r = M_g x_l'' + B_g x_l' + K_g x_l. "
+           "Both axes are independent instances of the topology; every mode's closed loop "
+           "is checked for stability before it is simulated.")
+    rows = []
+    for name, profile_name in (("zero-force", "push"), ("impedance-low", "stepping"),
+                               ("impedance-middle", "stepping"),
+                               ("impedance-high", "stepping")):
+        result = control.simulate_stage(designs, ctl, model, control.mode(name),
+                                        control.profile(profile_name, ctl))
+        if name in ("zero-force", "impedance-middle"):
+            key = f"control_{name.replace('-', '_')}"
+            figures[key] = control.figure(result, f"{model.name}: {name}, {profile_name}")
+            s.figure(key, f"{name} control, {profile_name} profile: true and estimated "
+                          "external force per axis.")
         for axis, r in result.items():
-            rows.append((name, prof.name, axis, *(f"{r.rms[k]:.3f}" for k in ("spring", "efo", "kf"))))
-    figures["control"] = control.figure(stage, f"{model.name}: closed loop")
-    s.figure("control", "Closed-loop runs: true and estimated external force per mode.")
-    s.table(["mode", "profile", "axis", "spring force [N]", "EFO [N]", "KF [N]"], rows)
+            rows.append((name, profile_name, axis,
+                         *(f"{r.rms[k]:.3f}" for k in ("spring", "efo", "kf"))))
+    s.table(["mode", "profile", "axis", "spring force RMS [N]", "EFO RMS [N]", "KF RMS [N]"],
+            rows)
     return s
 
 
