@@ -1,7 +1,7 @@
 """Firmware figures of the generated observer headers, measured in one run.
 
-For every header in generated/: Cortex-M4F code size (.text of each
-function, .rodata) and stack use (-fstack-usage) in float and in double
+For every topology in generated/ (observer and control headers in one
+object): Cortex-M4F code size (.text of each step function and in all, .rodata) and stack use (-fstack-usage) in float and in double
 (the double build needs the soft-float helpers; only float is meant for an
 M4F), and host steps per second of the KF and EFO steps in both precisions.
 
@@ -64,7 +64,8 @@ def m4f_row(name, real, work):
     sections = _sections("arm-none-eabi-size", obj)
     stack = _stack(work)
     return (symbols["fw_kf_step"][1], stack["fw_kf_step"], symbols["fw_efo_step"][1],
-            stack["fw_efo_step"], sections.get(".text", 0), sections.get(".rodata", 0))
+            stack["fw_efo_step"], symbols["fw_ctl_step"][1], stack["fw_ctl_step"],
+            sections.get(".text", 0), sections.get(".rodata", 0))
 
 
 def host_rate(name, real, work, module):
@@ -85,10 +86,10 @@ def main():
     from conftest import generated_module
     names = sorted(p.name for p in (ROOT / "generated").iterdir() if p.is_dir())
     have_arm = shutil.which("arm-none-eabi-gcc") is not None
-    print("Cortex-M4F (-Os, fpv4-sp-d16 hard float) and host (cc -O2) figures per header\n")
-    print(f"{'header':24s} {'real':6s} {'kf_step':>14s} {'efo_step':>14s} {'.text':>7s} "
+    print("Cortex-M4F (-Os, fpv4-sp-d16 hard float) and host (cc -O2) figures per topology\n")
+    print(f"{'header':24s} {'real':6s} {'kf_step':>14s} {'efo_step':>14s} {'ctl_step':>14s} {'.text':>7s} "
           f"{'.rodata':>7s}   {'host kf':>12s} {'host efo':>12s}")
-    print(f"{'':24s} {'':6s} {'code/stack B':>14s} {'code/stack B':>14s} {'B':>7s} {'B':>7s}"
+    print(f"{'':24s} {'':6s} {'code/stack B':>14s} {'code/stack B':>14s} {'code/stack B':>14s} {'B':>7s} {'B':>7s}"
           f"   {'steps/s':>12s} {'steps/s':>12s}")
     for name in names:
         module = generated_module(name)
@@ -96,12 +97,13 @@ def main():
             with tempfile.TemporaryDirectory() as tmp:
                 work = Path(tmp)
                 if have_arm:
-                    kf, kf_st, efo, efo_st, text, rodata = m4f_row(name, real, work)
-                    arm = f"{kf:>7d}/{kf_st:<6d} {efo:>7d}/{efo_st:<6d} {text:>7d} {rodata:>7d}"
+                    kf, kf_st, efo, efo_st, ctl, ctl_st, text, rodata = m4f_row(name, real, work)
+                    arm = (f"{kf:>7d}/{kf_st:<6d} {efo:>7d}/{efo_st:<6d} {ctl:>7d}/{ctl_st:<6d} "
+                           f"{text:>7d} {rodata:>7d}")
                 else:
-                    arm = f"{'(no arm-none-eabi-gcc)':>45s}"
+                    arm = f"{'(no arm-none-eabi-gcc)':>60s}"
                 rate_kf, rate_efo = host_rate(name, real, work, module)
-            print(f"{name + '_observer.h':24s} {real:6s} {arm}   {rate_kf:12.3g} {rate_efo:12.3g}")
+            print(f"{name:24s} {real:6s} {arm}   {rate_kf:12.3g} {rate_efo:12.3g}")
     print("\ntargets: RFSEA KF step (float) < 1024 B code and < 128 B stack")
 
 

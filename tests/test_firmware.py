@@ -56,8 +56,8 @@ def _api(name):
 
 
 def _wrappers(name, real):
-    """A translation unit that instantiates every observer function (they are
-    static inline, so nothing is emitted unless used)."""
+    """A translation unit that instantiates every function of the observer and
+    control headers (they are static inline, so nothing is emitted unless used)."""
     inputs, measured = _api(name)
     P, p = name.upper(), name
     params = lambda names: "".join(f", {real} {n}" for n in names)  # noqa: E731
@@ -70,6 +70,9 @@ void fw_kf_predict({p}_kf_t *kf{params(inputs)}) {{ {p}_kf_predict(kf{args(input
 {real} fw_kf_step({p}_kf_t *kf{params(inputs + measured)}) {{ return {p}_kf_step(kf{args(inputs + measured)}); }}
 void fw_efo_init({p}_efo_t *efo) {{ {p}_efo_init(efo); }}
 {real} fw_efo_step({p}_efo_t *efo{params(measured)}) {{ return {p}_efo_step(efo{args(measured)}); }}
+#include "{name}_control.h"
+void fw_ctl_init({p}_ctl_t *ctl, unsigned int mode, {real} M_g, {real} B_g, {real} K_g) {{ {p}_ctl_init(ctl, mode, M_g, B_g, K_g); }}
+{real} fw_ctl_step({p}_ctl_t *ctl, {real} ref{params(measured)}) {{ return {p}_ctl_step(ctl, ref{args(measured)}); }}
 """
 
 
@@ -140,7 +143,8 @@ def test_m4f_code_size_and_stack(m4f_objects, name, record_property):
     report = (f"{name} M4F float: .text {sections.get('.text', 0)} B, .rodata "
               f"{sections.get('.rodata', 0)} B; kf_step {code['fw_kf_step']} B code, "
               f"{stack['fw_kf_step']} B stack; efo_step {code['fw_efo_step']} B, "
-              f"{stack['fw_efo_step']} B stack")
+              f"{stack['fw_efo_step']} B stack; ctl_step {code['fw_ctl_step']} B, "
+              f"{stack['fw_ctl_step']} B stack")
     print(report)
     record_property("m4f", report)
     assert code["fw_kf_step"] < KF_STEP_CODE_LIMIT, report
