@@ -146,23 +146,10 @@ def cmd_tf(args) -> int:
 
 def _numeric_transfer(m):
     """Numerator and denominator coefficients (descending powers of s)."""
-    from scipy import signal
+    from .frf import numerator
 
-    n = m.n_dof
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -np.linalg.solve(m.mass, m.stiffness)
-    A[n:, n:] = -np.linalg.solve(m.mass, m.damping)
-    B = np.vstack([np.zeros((n, len(m.all_inputs))), np.linalg.solve(m.mass, m.forcing)])
-    C = np.hstack([m.embedding, np.zeros_like(m.embedding)])
-    num = [[None] * len(m.all_inputs) for _ in m.coordinates]
-    den = None
-    for j in range(len(m.all_inputs)):
-        nj, den = signal.ss2tf(A, B, C, np.zeros((C.shape[0], B.shape[1])), input=j)
-        for i in range(len(m.coordinates)):
-            num[i][j] = np.trim_zeros(np.where(abs(nj[i]) < 1e-12 * abs(nj[i]).max(initial=1e-300),
-                                               0.0, nj[i]), "f")
-    return num, den
+    num = [[numerator(m, out, inp) for inp in m.all_inputs] for out in m.coordinates]
+    return num, np.poly(m.plant_state_space()[0])
 
 
 # --------------------------------------------------------------------------- check

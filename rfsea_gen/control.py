@@ -219,11 +219,10 @@ def _load_row(model: Model, designs: Designs):
 
 def _free_plant(model: Model, designs: Designs):
     """``(A, b_tau, b_F, C_y)`` of the plant ``x = [q; q']``."""
-    n = model.n_dof
     Cq = _measured_map(model)[0]
-    A = model.A[: 2 * n, : 2 * n]
-    b_tau = model.B[: 2 * n, 0]
-    b_F = model.A[: 2 * n, 2 * n]
+    A, B, _ = model.plant_state_space()
+    b_tau = B[:, model.all_inputs.index(model.inputs[0])]
+    b_F = B[:, model.all_inputs.index(model.estimated[0])]
     Cy = np.hstack([Cq, np.zeros_like(Cq)])
     return A, b_tau, b_F, Cy
 

@@ -100,14 +100,7 @@ def frequency_grid(fmin: float = DEFAULT_BAND[0], fmax: float = DEFAULT_BAND[1],
 
 def state_space(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Non-augmented ``A``, ``B`` (all inputs), ``C`` (all coordinates)."""
-    n = model.n_dof
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -np.linalg.solve(model.mass, model.stiffness)
-    A[n:, n:] = -np.linalg.solve(model.mass, model.damping)
-    B = np.vstack([np.zeros((n, len(model.all_inputs))), np.linalg.solve(model.mass, model.forcing)])
-    C = np.hstack([model.embedding, np.zeros_like(model.embedding)])
-    return A, B, C
+    return model.plant_state_space()
 
 
 def poles(model: Model) -> np.ndarray:

@@ -51,6 +51,21 @@ class Model:
     def n_dof(self) -> int:
         return self.mass.shape[0]
 
+    def plant_state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The non-augmented model: ``x = [q; q']``, all inputs, all coordinates.
+
+        Returns ``(A, B, C)``: the estimated inputs' columns of the augmented
+        ``A`` become inputs again, and ``C`` maps to every coordinate.
+        """
+        n = self.n_dof
+        known = [self.all_inputs.index(u) for u in self.inputs]
+        estimated = [self.all_inputs.index(u) for u in self.estimated]
+        B = np.zeros((2 * n, len(self.all_inputs)))
+        B[:, known] = self.B[: 2 * n]
+        B[:, estimated] = self.A[: 2 * n, 2 * n:]
+        C = np.hstack([self.embedding, np.zeros_like(self.embedding)])
+        return self.A[: 2 * n, : 2 * n].copy(), B, C
+
     def transfer(self, s) -> np.ndarray:
         """Transfer matrix from all inputs to all coordinates at complex ``s``.
 

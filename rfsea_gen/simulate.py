@@ -65,12 +65,9 @@ def rms(error: np.ndarray) -> float:
 def _plant_samples(plant: Model, case: Case, T: float, n_samples: int):
     """All coordinates of the plant at the sample instants, torque held per sample."""
     n = plant.n_dof
-    A = plant.A[: 2 * n, : 2 * n]
+    A, input_columns, _ = plant.plant_state_space()
     known = [plant.all_inputs.index(u) for u in plant.inputs]
     estimated = [plant.all_inputs.index(u) for u in plant.estimated]
-    input_columns = np.zeros((2 * n, len(plant.all_inputs)))
-    input_columns[:, known] = plant.B[: 2 * n]
-    input_columns[:, estimated] = plant.A[: 2 * n, 2 * n:]
     b_torque = input_columns[:, known[0]] if known else np.zeros(2 * n)
     b_force = input_columns[:, estimated[0]]
     torque = case.torque(np.arange(n_samples) * T)
