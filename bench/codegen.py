@@ -159,7 +159,7 @@ int main(void)
 {{
     double best_ours = 1e300, best_casadi = 1e300, sum_ours = 0.0, sum_casadi = 0.0;
     int rep;
-    for (rep = 0; rep < 5; ++rep) {{
+    for (rep = 0; rep < 15; ++rep) {{
         double t = ours_(&sum_ours);
         if (t < best_ours) best_ours = t;
         t = casadi_(&sum_casadi);
