@@ -17,7 +17,7 @@ import sympy as sp
 
 from . import units as _units
 from .lagrange import Derivation
-from .topology import LAPLACE, time_derivative
+from .topology import LAPLACE, TopologyError, time_derivative
 
 __all__ = ["CheckResult", "check", "all_ok"]
 
@@ -51,7 +51,11 @@ def check(derivation: Derivation) -> list[CheckResult]:
                 "denominator": _check_denominator, "transfer": _check_transfer}
     out = []
     for ref in derivation.topology.references:
-        agrees, printed, derived, evidence = checkers[ref.kind](derivation, ref)
+        try:
+            agrees, printed, derived, evidence = checkers[ref.kind](derivation, ref)
+        except ValueError as err:  # a reference this model cannot be checked against
+            raise TopologyError(derivation.topology.path, f"references.{ref.name}",
+                                str(err)) from None
         if agrees:
             status = "stale-erratum" if ref.erratum else "agrees"
         else:
@@ -124,21 +128,21 @@ def _random_point(d: Derivation, seed: int):
 
 
 def _check_equation(d, ref):
-    eq = ref.printed
-    residual = _on_model(d, eq.lhs - eq.rhs)
-    corrected = sp.Eq(eq.lhs, sp.expand(eq.rhs + residual))
+    lhs, rhs = ref.printed
+    residual = _on_model(d, lhs - rhs)
+    corrected_rhs = sp.expand(rhs + residual)
     point = {**d.topology.values, **_random_point(d, 1)}
-    terms = sp.Add.make_args(sp.expand(eq.rhs))
+    terms = sp.Add.make_args(sp.expand(lhs)) + sp.Add.make_args(sp.expand(rhs))
     scale = max((abs(complex(t.xreplace(point))) for t in terms), default=1.0)
     value = abs(complex(residual.xreplace(point)))
     evidence = {
         "symbolic_difference": f"on the model's trajectories, lhs - rhs = {residual}",
-        "dimensions": _dimensions(d, eq.lhs - eq.rhs),
+        "dimensions": _dimensions(d, lhs - rhs),
         "numeric": {"point": "file parameters, random state and inputs",
                     "lhs_minus_rhs": value, "relative": value / max(scale, 1e-300)},
     }
     printed = ref.text
-    derived = f"{corrected.lhs} = {corrected.rhs}"
+    derived = f"{lhs} = {corrected_rhs}"
     return residual == 0, printed, derived, evidence
 
 
@@ -153,8 +157,8 @@ def _check_entry(d, ref):
     name, row, col = ref.options["matrix"], ref.options["row"], ref.options["col"]
     matrix = _matrix(d, name)
     if row > matrix.rows or col > matrix.cols:
-        return False, ref.text, "(no such entry)", {
-            "symbolic_difference": f"{name} is {matrix.rows}x{matrix.cols}"}
+        raise ValueError(f"{name} is {matrix.rows}x{matrix.cols}: there is no entry "
+                         f"[{row},{col}]")
     derived_entry = matrix[row - 1, col - 1]
     factor = ref.options["factor"]
     claimed = ref.printed * factor
@@ -188,6 +192,8 @@ def _check_denominator(d, ref):
         return _check_transfer_denominator(d, ref)
     matrix = _matrix(d, ref.options["matrix"])
     rows = ref.options.get("rows") or list(range(1, matrix.rows + 1))
+    if max(rows) > matrix.rows:
+        raise ValueError(f"rows: {ref.options['matrix']} has {matrix.rows} rows")
     entries = [matrix[r - 1, j] for r in rows for j in range(matrix.cols)]
     derived = _common_denominator(entries)
     ratio = sp.cancel(derived / ref.printed)
@@ -212,16 +218,19 @@ def _check_transfer_denominator(d, ref):
     numerator = sp.fraction(sp.cancel(sp.together(ref.printed)))[0]
     quotient, remainder = sp.div(sp.Poly(d.denominator, s), sp.Poly(numerator, s))
     q = quotient.as_expr()
-    agrees = remainder.is_zero and len(quotient.terms()) == 1 and quotient.degree() >= 0
+    monomial = len(quotient.terms()) == 1 and quotient.degree() >= 0
+    agrees = remainder.is_zero and monomial
     point = complex(0, 2 * 3.141592653589793 * _SPOT_FREQUENCY_HZ)
     values = {**d.topology.values, s: point}
     a = complex(d.denominator.xreplace(values))
     b = complex((numerator * q).xreplace(values))
     evidence = {
-        "symbolic_difference": (f"derived denominator = ({q}) * numerator of printed D(s)"
-                                if agrees else
-                                f"numerator of printed D(s) does not divide the derived "
-                                f"denominator (remainder {remainder.as_expr()})"),
+        "symbolic_difference": (
+            f"derived denominator = ({q}) * numerator of printed D(s)" if agrees else
+            f"derived denominator = ({q}) * numerator of printed D(s): the printed D(s) "
+            "lacks poles of the model" if remainder.is_zero else
+            "numerator of printed D(s) does not divide the derived denominator "
+            f"(remainder {remainder.as_expr()})"),
         "dimensions": _dimensions(d, ref.printed),
         "numeric": {"at_hz": _SPOT_FREQUENCY_HZ, "derived": [a.real, a.imag],
                     "printed_scaled": [b.real, b.imag], "relative": _relative(a, b)},

@@ -46,6 +46,14 @@ def _overrides(params):
     return out
 
 
+def _plot_path(path: str) -> str:
+    from pathlib import Path
+
+    if Path(path).suffix not in (".png", ".svg"):
+        raise UsageError(f"--plot {path}: the file name must end in .png or .svg")
+    return path
+
+
 def _rows(matrix: np.ndarray) -> list:
     return [[float(v) for v in row] for row in np.atleast_2d(matrix)]
 
@@ -110,8 +118,10 @@ def cmd_tf(args) -> int:
 
     d = _load(args.topology, args.param)
     m = numeric_model(d)
+    from .frf import poles as model_poles
+
     num, den = _numeric_transfer(m)
-    poles = np.roots(den)
+    poles = model_poles(m)
     if args.json:
         out = {"topology": m.name, "inputs": list(m.all_inputs), "outputs": list(m.coordinates),
                "denominator": {"symbolic": None if d.denominator is None else str(d.denominator),
@@ -201,17 +211,25 @@ def _short(v):
 # --------------------------------------------------------------------------- generate
 
 
-def render_topology(path):
-    """Everything ``generate`` writes for one topology file, rendered in memory."""
-    from .emit import context, render
+def design_topology(path):
+    """``(derivation, observer designs, controller or None, why none)`` of one file."""
+    from .control import design_controller
     from .model import numeric_model
     from .observers import design
 
-    from .control import design_controller
-
     d = _load(path)
     designs = design(d.topology, numeric_model(d))
-    controller = design_controller(designs.model, designs)
+    try:
+        return d, designs, design_controller(designs.model, designs), None
+    except ControlError as err:  # the observers do not depend on a controller
+        return d, designs, None, str(err)
+
+
+def render_topology(path, designed=None):
+    """Everything ``generate`` writes for one topology file, rendered in memory."""
+    from .emit import context, render
+
+    d, designs, controller, _ = designed or design_topology(path)
     return render(context(designs, d.topology, d, controller))
 
 
@@ -225,7 +243,11 @@ def cmd_generate(args) -> int:
         raise UsageError("no topology files given and none in derive/")
     rendered = {}
     for path in paths:  # render everything before writing anything
-        for relative, text in render_topology(path).items():
+        designed = design_topology(path)
+        if designed[3]:
+            print(f"rfsea-gen: note: {path}: observers only, no controller: {designed[3]}",
+                  file=sys.stderr)
+        for relative, text in render_topology(path, designed).items():
             if relative in rendered:
                 raise UsageError(f"{path}: topology name collides with another file's "
                                  f"({relative})")
@@ -267,7 +289,7 @@ def cmd_simulate(args) -> int:
     results = {c: simulate(designs, plant, CASES[c]) for c in cases}
     if args.plot:
         save_figure(figure(results, f"observers: {designs.model.name}, plant: {plant.name}"),
-                    args.plot)
+                    _plot_path(args.plot))
     if args.json:
         print(json.dumps({"observer": designs.model.name, "plant": plant.name,
                           "sample_time": designs.kalman.sample_time,
@@ -309,7 +331,7 @@ def _simulate_closed_loop(args, designs, plant) -> int:
     results = simulate_stage(designs, ctl, plant, m, prof, args.integrator or "exact")
     if args.plot:
         save_figure(figure(results, f"{designs.model.name}: {m.name}, {prof.description}"),
-                    args.plot)
+                    _plot_path(args.plot))
     if args.json:
         print(json.dumps({"observer": designs.model.name, "plant": plant.name,
                           "control": m.name, "profile": prof.name,
@@ -341,8 +363,8 @@ def cmd_frf(args) -> int:
         freq = frequency_grid(args.fmin, args.fmax)
     except ValueError as err:
         raise UsageError(f"--fmin/--fmax: {err}") from None
-    if args.plot and Path(args.plot).suffix.lower() not in (".png", ".svg"):
-        raise UsageError(f"--plot {args.plot}: the file name must end in .png or .svg")
+    if args.plot:
+        _plot_path(args.plot)
     derivations = [_load(args.topology, args.param)] + [_load(p) for p in args.compare]
     results = [(frequency_response(numeric_model(d), freq), d.topology) for d in derivations]
     if args.plot:
@@ -388,20 +410,24 @@ def cmd_identify(args) -> int:
 def cmd_report(args) -> int:
     from pathlib import Path
 
-    from .emit import save_figure, write_text_atomic
+    from .emit import close_figure, figure_bytes, write_files
     from .report import build_report, to_html, to_markdown
 
-    d = _load(args.topology)
-    rendered = render_topology(args.topology)
+    designed = design_topology(args.topology)
+    rendered = render_topology(args.topology, designed)
     files = [(f"generated/{name}", len(text.encode("utf-8")))
              for name, text in sorted(rendered.items())]
-    report = build_report(d, files, progress=lambda m: print(m, file=sys.stderr, flush=True))
+    d, designs, controller, _ = designed
+    report = build_report(d, designs, controller, files,
+                          progress=lambda m: print(m, file=sys.stderr, flush=True))
     out = Path(args.out)
-    for name, fig in report.figures.items():
-        for suffix in (".png", ".svg"):
-            save_figure(fig, out / f"{name}{suffix}")
-    write_text_atomic(out / "report.md", to_markdown(report))
-    write_text_atomic(out / "report.html", to_html(report))
+    outputs = {out / f"{name}{suffix}": figure_bytes(fig, suffix)
+               for name, fig in report.figures.items() for suffix in (".png", ".svg")}
+    outputs[out / "report.md"] = to_markdown(report)
+    outputs[out / "report.html"] = to_html(report)
+    for fig in report.figures.values():
+        close_figure(fig)
+    write_files(outputs)  # all or nothing
     print(f"report in {out}/: report.html, report.md and {2 * len(report.figures)} figures")
     return 0
 
@@ -499,10 +525,22 @@ def main(argv=None) -> int:
     try:
         return args.run(args)
     except (TopologyError, UsageError, IdentifyError, ControlError) as err:
-        print(f"rfsea-gen: error: {err}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:
-        return 0
+        return _fail(err)
+    except OSError as err:  # an output path that cannot be written
+        if isinstance(err, BrokenPipeError):
+            return 0
+        where = err.filename or getattr(args, "out", None) or "output"
+        return _fail(f"{where}: cannot write: {err.strerror or err}")
+    except (np.linalg.LinAlgError, OverflowError, FloatingPointError, MemoryError) as err:
+        # the last line of defence: extreme values the validation let through
+        return _fail(f"{getattr(args, 'topology', 'input')}: numerical failure "
+                     f"({type(err).__name__}: {err}); check the magnitudes of the values")
+
+
+def _fail(message) -> int:
+    text = " ".join(str(message).split())  # one line, whatever the message held
+    print(f"rfsea-gen: error: {text}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":

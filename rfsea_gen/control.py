@@ -4,6 +4,18 @@ closed-loop simulation.
 Everything is derived from a numeric :class:`~rfsea_gen.model.Model` and its
 observer designs, for any topology; nothing names a particular actuator.
 
+Inputs
+    The controller drives the FIRST known input of the model (the command
+    ``tau``) and controls the static force estimate of the FIRST estimated
+    input; any other known inputs are held at zero (in the plant and in the
+    Kalman filter's prediction), other estimated inputs are only estimated.
+    A topology without a known input has nothing to actuate:
+    :func:`design_controller` refuses it with a :class:`ControlError`.
+    The plant of a simulation may be another topology (``--plant``): it is
+    driven through its own first known and first estimated input, and the
+    controller and observers read the observer model's measured coordinates
+    from it, whatever the plant's own ``measured`` list says.
+
 Signals (names of the paper; for the RFSEA in brackets)
     ``y``      the measured coordinates (theta_m, x_s);
     ``F_s``    the controlled force, the static force estimate
@@ -76,7 +88,9 @@ Outer loop: impedance (38)
 
 Modes: ``open`` (torque set directly: the reference argument is the torque),
 ``zero-force`` (``F_s^r = F_ref``, normally 0) and ``impedance-low|middle|high``
-with the paper's (M_g, B_g, K_g), or a custom impedance.
+with the paper's (M_g, B_g, K_g), or a custom impedance (finite gains, at most
+``IMPEDANCE_LIMIT`` = 1e9 in magnitude). A CSV force profile lasts at most
+``MAX_PROFILE_DURATION`` = 600 s and at least ``MIN_PROFILE_SAMPLES`` samples.
 
 Closed-loop simulation
     Plant and digital part: the torque is held over each sample (zero-order
@@ -124,6 +138,17 @@ DIFFERENTIATOR_LADDER = (0.75, 0.5, 0.35, 0.25)
 #: Speed of the pushing profile, m/s (the paper's zero-force experiment).
 PUSH_SPEED = 0.038
 
+#: Largest magnitude of a custom impedance gain (M_g, B_g, K_g in SI units):
+#: beyond it the closed-loop matrices lose all precision.
+IMPEDANCE_LIMIT = 1e9
+
+#: Longest profile that is simulated, s (a CSV's last time): 600 s at 1 kHz
+#: is 600,001 samples per axis.
+MAX_PROFILE_DURATION = 600.0
+
+#: Fewest sample intervals a profile must span.
+MIN_PROFILE_SAMPLES = 10
+
 
 class ControlError(ValueError):
     """A control setting that cannot work (an unstable loop, a bad profile)."""
@@ -152,6 +177,8 @@ class ControllerDesign:
     ``impedance_*``: the filtered differentiator, ``x_l -> [x_l, x_l', x_l'']``
     (state ``zi``). ``loop_*``: the inner force loop, ``[F_s^r, y] -> tau``
     (state ``zc``). ``c_load @ y`` is ``x_l``; ``c_force @ y`` is ``F_s``.
+    ``command`` names the known input the controller drives, ``force`` the
+    estimated input whose static estimate it controls.
     """
 
     sample_time: float
@@ -170,6 +197,8 @@ class ControllerDesign:
     loop_D: np.ndarray
     load_mass: float
     load_damping: float
+    command: str = "tau"
+    force: str = "F_ext"
 
 
 @dataclass(frozen=True)
@@ -195,7 +224,18 @@ def mode(name: str, impedance=None) -> Mode:
     if name == "open":
         return Mode("open", False)
     if impedance is not None:
-        M_g, B_g, K_g = (float(v) for v in impedance)
+        try:
+            values = [float(v) for v in impedance]
+        except (TypeError, ValueError):
+            values = []
+        if len(values) != 3:
+            raise ControlError(f"control mode {name}: the impedance must be three numbers "
+                               "M_g,B_g,K_g")
+        for key, v in zip(("M_g", "B_g", "K_g"), values):
+            if not (np.isfinite(v) and abs(v) <= IMPEDANCE_LIMIT):
+                raise ControlError(f"control mode {name}: {key}={v:g} is out of range (finite, "
+                                   f"at most {IMPEDANCE_LIMIT:g} in magnitude)")
+        M_g, B_g, K_g = values
         return Mode(f"{name} (M_g={M_g:g}, B_g={B_g:g}, K_g={K_g:g})", True, M_g, B_g, K_g)
     if name == "zero-force":
         return Mode(name, True)
@@ -208,7 +248,7 @@ def _measured_map(model: Model):
     return Cq, np.linalg.pinv(Cq)
 
 
-def _load_row(model: Model, designs: Designs):
+def _load_row(model: Model):
     """The load coordinate's name and its row ``c_l`` with ``x_l = c_l @ y``."""
     est = model.all_inputs.index(model.estimated[0])
     acts_on = model.forcing[:, est]          # d(acts_on)/dq: the virtual work's coordinate
@@ -217,14 +257,33 @@ def _load_row(model: Model, designs: Designs):
     return name, acts_on @ _measured_map(model)[1]
 
 
-def _free_plant(model: Model, designs: Designs):
-    """``(A, b_tau, b_F, C_y)`` of the plant ``x = [q; q']``."""
-    Cq = _measured_map(model)[0]
-    A, B, _ = model.plant_state_space()
-    b_tau = B[:, model.all_inputs.index(model.inputs[0])]
-    b_F = B[:, model.all_inputs.index(model.estimated[0])]
-    Cy = np.hstack([Cq, np.zeros_like(Cq)])
-    return A, b_tau, b_F, Cy
+def _plant_inputs(plant: Model):
+    """``(A, b_tau, b_F)`` of the plant ``x = [q; q']``: the command drives the plant's
+    first known input, the external force is its first estimated input."""
+    if not plant.inputs:
+        raise ControlError(f"the plant {plant.name} has no known input (an actuator) for the "
+                           "controller to drive")
+    A, B, _ = plant.plant_state_space()
+    b_tau = B[:, plant.all_inputs.index(plant.inputs[0])]
+    b_F = B[:, plant.all_inputs.index(plant.estimated[0])]
+    return A, b_tau, b_F
+
+
+def _output_map(plant: Model, designs: Designs) -> np.ndarray:
+    """``C_y`` with ``y = C_y x``: the observer model's measured coordinates, in its order,
+    read from the plant's state ``x = [q; q']`` (the plant may measure other ones)."""
+    missing = [name for name in designs.model.outputs if name not in plant.coordinates]
+    if missing:
+        raise ControlError(f"the plant {plant.name} has no coordinate {missing[0]} to measure")
+    rows = [plant.coordinates.index(name) for name in designs.model.outputs]
+    Cq = plant.embedding[rows]
+    return np.hstack([Cq, np.zeros_like(Cq)])
+
+
+def _free_plant(plant: Model, designs: Designs):
+    """``(A, b_tau, b_F, C_y)`` of the plant ``x = [q; q']`` with the observer model's
+    measured coordinates as outputs."""
+    return (*_plant_inputs(plant), _output_map(plant, designs))
 
 
 def nominal_model(model: Model, designs: Designs) -> NominalModel:
@@ -263,7 +322,7 @@ def load_dynamics(model: Model, designs: Designs) -> tuple[float, float]:
     ``B_load = P1 g`` and ``M_load = P2 g`` (``B_l``, ``M_l`` for the RFSEA).
     """
     op = designs.efo.operator
-    c_l = _load_row(model, designs)[1]
+    c_l = _load_row(model)[1]
     g = np.linalg.lstsq(np.vstack([op[0][0], c_l]), np.array([0.0, 1.0]), rcond=None)[0]
     return float(op[2][0] @ g), float(op[1][0] @ g)
 
@@ -336,19 +395,23 @@ def _inner_loop(Pn: NominalModel, c_force, n_y, gains):
 
 def design_controller(model: Model, designs: Designs) -> ControllerDesign:
     """Design the force and impedance controller at the observer sample time."""
+    if not model.inputs:
+        raise ControlError(f"{model.name}: the controller needs a known input (an actuator); "
+                           "this topology has none")
     T = designs.kalman.sample_time
     Pn = nominal_model(model, designs)
     wc, zc = 2 * Pn.wn, 0.7
     gains = {"wc": wc, "zeta_c": zc, "tau_d": 1 / (10 * wc), "wf": wc, "wq": wc, "wd": 0.0,
              "kp": (wc / Pn.wn) ** 2 - 1, "kd": 2 * (zc * wc - Pn.zeta * Pn.wn) / Pn.wn**2}
-    load, c_load = _load_row(model, designs)
+    load, c_load = _load_row(model)
     c_force = designs.efo.operator[0][0]
     loop = tustin(*_inner_loop(Pn, c_force, len(model.outputs), gains), T)
     M_load, B_load = load_dynamics(model, designs)
     for factor in DIFFERENTIATOR_LADDER:
         gains["wd"] = factor * wc
         ctl = ControllerDesign(T, load, Pn, dict(gains), c_load, c_force,
-                               *tustin(*_differentiator(gains["wd"]), T), *loop, M_load, B_load)
+                               *tustin(*_differentiator(gains["wd"]), T), *loop, M_load, B_load,
+                               model.inputs[0], model.estimated[0])
         try:
             for k in IMPEDANCES:
                 check_stability(ctl, model, designs, mode(f"impedance-{k}"))
@@ -439,7 +502,7 @@ def check_stability(ctl: ControllerDesign, plant: Model, designs: Designs, m: Mo
     Acl = closed_loop(ctl, plant, designs, m)
     eig, vec = np.linalg.eig(Acl)
     radius = np.abs(eig)
-    n_rigid = int(np.sum(np.abs(np.linalg.eigvals(_free_plant(plant, designs)[0])) < 1e-9))
+    n_rigid = int(np.sum(np.abs(np.linalg.eigvals(_plant_inputs(plant)[0])) < 1e-9))
     bad = radius >= 1 - STABILITY_MARGIN
     rigid = bad & (np.abs(eig - 1) < 1e-9)
     if np.sum(rigid) <= n_rigid:
@@ -523,12 +586,12 @@ def profile(name: str, ctl: ControllerDesign) -> Profile:
     when absent).
     """
     if name.lower().endswith(".csv"):
-        return read_csv_profile(name)
+        return read_csv_profile(name, ctl.sample_time)
     w = 2 * np.pi
     if name in ("paper-1", "paper-2"):
         torque = 0.0552 if name == "paper-2" else 0.0
-        return Profile(name, "external force 50 N at 1 Hz" + (", motor torque 0.0552 N m at "
-                       "8 Hz" if torque else ""), 3.0, 1.0,
+        return Profile(name, "external force 50 N at 1 Hz" + (f" and 0.0552 at 8 Hz on "
+                       f"{ctl.command}" if torque else ""), 3.0, 1.0,
                        lambda t: 50.0 * np.sin(w * np.asarray(t, float)),
                        lambda t: 25.0 * np.cos(w * np.asarray(t, float)),
                        lambda t: torque * np.sin(8 * w * np.asarray(t, float)))
@@ -545,10 +608,13 @@ def profile(name: str, ctl: ControllerDesign) -> Profile:
                        "FILE.csv)")
 
 
-def read_csv_profile(path: str) -> Profile:
+def read_csv_profile(path: str, sample_time: float | None = None) -> Profile:
     """A profile from a CSV with columns ``t`` and ``F_ext`` (x), optionally ``F_ext_y``.
 
-    The force is linear between the rows and held after the last one.
+    The force is linear between the rows and held after the last one. The
+    times must be finite, start at or after 0 and increase strictly; the last
+    one is the duration, at most :data:`MAX_PROFILE_DURATION` and, with a
+    ``sample_time``, at least :data:`MIN_PROFILE_SAMPLES` sample intervals.
     """
     def fail(message):
         raise ControlError(f"{path}: {message}")
@@ -578,6 +644,11 @@ def read_csv_profile(path: str) -> Profile:
     t = data[:, 0]
     if len(t) < 2 or np.any(np.diff(t) <= 0) or t[0] < 0:
         fail("column t must start at or after 0 and increase strictly (at least 2 rows)")
+    if t[-1] > MAX_PROFILE_DURATION:
+        fail(f"the profile lasts {t[-1]:g} s; at most {MAX_PROFILE_DURATION:g} s is simulated")
+    if sample_time is not None and t[-1] < MIN_PROFILE_SAMPLES * sample_time:
+        fail(f"the profile lasts {t[-1]:g} s; it must span at least {MIN_PROFILE_SAMPLES} "
+             f"samples ({MIN_PROFILE_SAMPLES * sample_time:g} s)")
     fx, fy = data[:, 1], data[:, 2] if len(cols) == 3 else np.zeros(len(t))
     return Profile(path, f"CSV profile {path}", float(t[-1]), min(1.0, float(t[-1]) / 3),
                    lambda s: np.interp(s, t, fx, left=fx[0]),
@@ -587,13 +658,13 @@ def read_csv_profile(path: str) -> Profile:
 # --------------------------------------------------------------------------- simulation
 
 
-def plant_discretisation(plant: Model, designs: Designs, T: float, substeps: int):
+def plant_discretisation(plant: Model, T: float, substeps: int):
     """``(Phi, Gamma, W)``: ``x[k+1] = Phi x + Gamma tau[k] + W @ F[k*m : k*m + m + 1]``.
 
     Exact for a torque held over the sample and an external force linear
     between the ``m + 1`` fine-grid points of the sample.
     """
-    A, b_tau, b_F, _ = _free_plant(plant, designs)
+    A, b_tau, b_F = _plant_inputs(plant)
     n = len(A)
     Phi, Gam = zoh(A, b_tau[:, None], T)
     h = T / substeps
@@ -668,6 +739,7 @@ class AxisResult:
     settle: float
     rms: dict = field(default_factory=dict)
     mean_error: dict = field(default_factory=dict)
+    force_name: str = "F_ext"   # the estimated input
 
 
 def simulate_axis(designs: Designs, ctl: ControllerDesign, plant: Model, m: Mode,
@@ -679,17 +751,15 @@ def simulate_axis(designs: Designs, ctl: ControllerDesign, plant: Model, m: Mode
     T = ctl.sample_time
     N = int(round(duration / T)) + 1
     t = np.arange(N) * T
-    A, b_tau, b_F, _ = _free_plant(plant, designs)
-    columns = [plant.coordinates.index(name) for name in designs.model.outputs]
+    A, b_tau, b_F, Cy = _free_plant(plant, designs)
     n = plant.n_dof
-    Cy = np.hstack([plant.embedding[columns], np.zeros((len(columns), n))])
     steps = np.array([designs.spec.sensor_steps[name] for name in designs.model.outputs])
     dA, dB, dC, dD = _digital(ctl, designs, m)
     ref = np.zeros(N) if reference is None else np.asarray(reference(t), float)
     extra = np.asarray(torque_add(t), float) * np.ones(N)
     exo = np.column_stack([ref, extra])
     if integrator == "exact":
-        X, Y, Wst = _run_exact(designs, plant, T, substeps, force, N, Cy, steps, quantise,
+        X, Y, Wst = _run_exact(plant, T, substeps, force, N, Cy, steps, quantise,
                                dA, dB, dC, dD, exo)
     elif integrator == "ivp":
         X, Y, Wst = _run_ivp(A, b_tau, b_F, plant, T, force, N, Cy, steps, quantise,
@@ -704,7 +774,7 @@ def simulate_axis(designs: Designs, ctl: ControllerDesign, plant: Model, m: Mode
     err = {k: v[settled] - true[settled] for k, v in estimates.items()}
     return AxisResult(axis, t, true, out[:, 0], out[:, 1], ref, Y, coords, Y @ ctl.c_load,
                       estimates, settle, {k: float(np.sqrt(np.mean(e**2))) for k, e in err.items()},
-                      {k: float(np.mean(e)) for k, e in err.items()})
+                      {k: float(np.mean(e)) for k, e in err.items()}, designs.model.estimated[0])
 
 
 def _quantiser(steps, quantise):
@@ -714,9 +784,9 @@ def _quantiser(steps, quantise):
     return lambda y: np.round(y * inv) * steps
 
 
-def _run_exact(designs, plant, T, substeps, force, N, Cy, steps, quantise, dA, dB, dC, dD, exo):
+def _run_exact(plant, T, substeps, force, N, Cy, steps, quantise, dA, dB, dC, dD, exo):
     """Plant and digital part stepped together: ``S = [x; w]``, one loop over samples."""
-    Phi, Gam, W = plant_discretisation(plant, designs, T, substeps)
+    Phi, Gam, W = plant_discretisation(plant, T, substeps)
     fine = np.asarray(force(np.arange(N * substeps + 1) * (T / substeps)), float)
     idx = np.arange(N)[:, None] * substeps + np.arange(substeps + 1)[None]
     f = fine[idx] @ W.T                                  # (N, n_x): the force's share
@@ -801,11 +871,11 @@ def figure(results: dict, title: str = ""):
 
     fig, axes = plt.subplots(2, len(results), figsize=(6 * len(results), 6), squeeze=False,
                              sharex=True)
-    styles = {"spring": ("spring force", "tab:gray"), "efo": ("EFO", "tab:blue"),
+    styles = {"spring": ("static estimate", "tab:gray"), "efo": ("EFO", "tab:blue"),
               "kf": ("KF", "tab:red")}
     for col, (axis, r) in enumerate(results.items()):
         top, bottom = axes[0, col], axes[1, col]
-        top.plot(r.t, r.true_force, "k", lw=2, label="true $F_{ext}$")
+        top.plot(r.t, r.true_force, "k", lw=2, label=f"true {r.force_name}")
         for name, est in r.estimates.items():
             text, color = styles[name]
             top.plot(r.t, est, color=color, lw=1, label=text)

@@ -11,6 +11,8 @@ failing generation leaves the previous output untouched.
 from __future__ import annotations
 
 import difflib
+import errno
+import io
 import json
 import os
 import tempfile
@@ -23,21 +25,23 @@ from . import __version__
 from .observers import Designs
 
 __all__ = ["TEMPLATES", "artefacts", "context", "render", "write", "stale", "literal",
-           "write_text_atomic", "save_figure"]
+           "write_files", "write_text_atomic", "figure_bytes", "save_figure", "close_figure"]
 
 #: The project's templates (the package is installed in place, see the Makefile).
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
 
 
-def artefacts(name: str) -> list[tuple[str, str]]:
-    """``(template, output)`` pairs for one topology, outputs relative to ``generated/``."""
-    return [
-        ("observer.h.j2", f"{name}/{name}_observer.h"),
-        ("observer.py.j2", f"{name}/{name}_observer.py"),
-        ("control.h.j2", f"{name}/{name}_control.h"),
-        ("control.py.j2", f"{name}/{name}_control.py"),
-        ("context.json.j2", f"{name}/{name}_context.json"),
-    ]
+def artefacts(name: str, control: bool = True) -> list[tuple[str, str]]:
+    """``(template, output)`` pairs for one topology, outputs relative to ``generated/``.
+
+    The controller's pair is left out for a topology that has no controller.
+    """
+    pairs = [("observer.h.j2", f"{name}/{name}_observer.h"),
+             ("observer.py.j2", f"{name}/{name}_observer.py")]
+    if control:
+        pairs += [("control.h.j2", f"{name}/{name}_control.h"),
+                  ("control.py.j2", f"{name}/{name}_control.py")]
+    return pairs + [("context.json.j2", f"{name}/{name}_context.json")]
 
 
 # --------------------------------------------------------------------------- numbers
@@ -102,8 +106,8 @@ def _matrix(matrix) -> list:
 def context(designs: Designs, topology, derivation, controller=None) -> dict:
     """The template context: everything the templates print, already printed.
 
-    ``controller`` is the :class:`~rfsea_gen.control.ControllerDesign`; it is
-    designed here from ``designs`` when not given.
+    ``controller`` is the :class:`~rfsea_gen.control.ControllerDesign`, or
+    None for a topology without one (the context then has no ``control``).
     """
     m, kf, efo = designs.model, designs.kalman, designs.efo
     n_x, n_y = kf.Ad.shape[0], kf.C.shape[0]
@@ -168,7 +172,8 @@ def context(designs: Designs, topology, derivation, controller=None) -> dict:
             "spectral_radius": literal(float(np.max(np.abs(efo.poles)))),
         },
     }
-    ctx["control"] = _control_context(designs, controller)
+    if controller is not None:
+        ctx["control"] = _control_context(designs, controller)
     return _sorted(ctx)
 
 
@@ -178,12 +183,11 @@ def _linear_text(row, names):
     return " + ".join(terms).replace("+ -", "- ") or "0"
 
 
-def _control_context(designs: Designs, controller=None) -> dict:
+def _control_context(designs: Designs, ctl) -> dict:
     """The force/impedance controller (``rfsea_gen.control``), printed."""
-    from .control import IMPEDANCES, design_controller
+    from .control import IMPEDANCES
 
     m = designs.model
-    ctl = controller if controller is not None else design_controller(m, designs)
     names = list(m.outputs)
     hz = 1 / (2 * np.pi)
     iA, iB, iC, iD = ctl.impedance_A, ctl.impedance_B, ctl.impedance_C, ctl.impedance_D
@@ -249,24 +253,79 @@ def render(ctx: dict) -> dict[str, str]:
     """Output path (relative to ``generated/``) -> rendered text."""
     env = _environment()
     out = {}
-    for template, output in artefacts(ctx["name"]):
+    for template, output in artefacts(ctx["name"], control="control" in ctx):
         text = env.get_template(template).render(ctx=ctx, template=template)
         out[output] = text
     return out
 
 
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write through a temporary file in the same directory, then rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def write_files(files: dict) -> None:
+    """Write several files as one step: nothing is replaced until all are ready.
+
+    Each file (``Path`` -> ``str`` or ``bytes``) is first written to a
+    temporary file beside its target; only when every one is written are
+    they renamed into place. A failure before that removes the temporary
+    files and any directory made for them, and leaves every target as it was.
+    """
+    made, staged = [], []
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        _publish(tmp, path)
+        for path, data in files.items():
+            path = Path(path)
+            if path.is_dir():  # the one reason a rename below could still fail
+                raise IsADirectoryError(errno.EISDIR, "is a directory", str(path))
+            made += _make_parents(path.parent)
+            staged.append((_stage(path, data), path))
     except BaseException:
-        if os.path.exists(tmp):
+        for tmp, _ in staged:
             os.unlink(tmp)
+        for directory in reversed(made):
+            _remove_if_empty(directory)
         raise
+    for k, (tmp, path) in enumerate(staged):
+        try:
+            _publish(tmp, path)
+        except BaseException:
+            for rest, _ in staged[k:]:
+                if os.path.exists(rest):
+                    os.unlink(rest)
+            raise
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write one file through a temporary file in the same directory, then rename."""
+    write_files({Path(path): text})
+
+
+def _make_parents(directory: Path) -> list[Path]:
+    """Create ``directory`` and missing parents; returns those created, outermost first."""
+    missing = []
+    while not directory.exists():
+        missing.append(directory)
+        directory = directory.parent
+    for d in reversed(missing):
+        d.mkdir()
+    return list(reversed(missing))
+
+
+def _remove_if_empty(directory: Path) -> None:
+    try:
+        directory.rmdir()
+    except OSError:
+        pass
+
+
+def _stage(path: Path, data) -> str:
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as err:  # name the file the user asked for, not the temporary one
+        raise OSError(err.errno, err.strerror, str(path)) from None
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode("utf-8") if isinstance(data, str) else data)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return tmp
 
 
 def _publish(tmp: str, path: Path) -> None:
@@ -277,19 +336,29 @@ def _publish(tmp: str, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def figure_bytes(fig, suffix: str) -> bytes:
+    """A matplotlib figure as PNG or SVG bytes, without creation dates."""
+    formats = {".png": "png", ".svg": "svg"}
+    if suffix not in formats:
+        raise ValueError(f"plots are PNG or SVG, not {suffix or 'no suffix'}")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=formats[suffix], dpi=120, metadata=_figure_metadata(suffix))
+    return buffer.getvalue()
+
+
 def save_figure(fig, path: str | Path) -> None:
-    """Save a matplotlib figure atomically; the format follows the suffix."""
+    """Save a matplotlib figure atomically (the format follows the suffix) and close it."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=120, metadata=_figure_metadata(path.suffix))
-        _publish(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    data = figure_bytes(fig, path.suffix)
+    close_figure(fig)
+    write_files({path: data})
+
+
+def close_figure(fig) -> None:
+    """Release a figure that has been saved (pyplot keeps every figure open)."""
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
 
 
 def _figure_metadata(suffix):
@@ -302,15 +371,15 @@ def _figure_metadata(suffix):
 
 
 def write(rendered: dict[str, str], root: Path) -> list[Path]:
-    """Write every rendered file under ``root``; unchanged files are left alone."""
-    written = []
+    """Write every rendered file under ``root`` in one step (see ``write_files``);
+    unchanged files are left alone. Returns the files written."""
+    changed = {}
     for relative, text in rendered.items():
         path = Path(root) / relative
-        if path.exists() and path.read_text(encoding="utf-8") == text:
-            continue
-        write_text_atomic(path, text)
-        written.append(path)
-    return written
+        if not (path.is_file() and path.read_text(encoding="utf-8") == text):
+            changed[path] = text
+    write_files(changed)
+    return list(changed)
 
 
 def stale(rendered: dict[str, str], root: Path) -> list[str]:

@@ -284,8 +284,7 @@ def _inverse_operator(model: Model, fail):
     Cq = model.embedding[rows]
     if np.linalg.matrix_rank(Cq) < n:
         fail("model.measured", "the EFO needs the measured coordinates to determine "
-                               f"({', '.join(model.coordinates[i] for i in range(n))}); "
-                               "they do not")
+                               f"({', '.join(model.states[:n])}); they do not")
     Cq_inv = np.linalg.pinv(Cq)
     return np.array([T @ K @ Cq_inv for K in (model.stiffness, model.damping, model.mass)])
 
@@ -306,6 +305,9 @@ def _q_filter(order, wc):
 def design_efo(model: Model, spec: ObserverSpec, fail) -> EFODesign:
     """Model-inverse EFO, Q-filtered and discretised by Tustin."""
     operator = _inverse_operator(model, fail)
+    if not np.any(operator):
+        fail("model.measured", "the measured coordinates carry no information about the "
+                               "estimated inputs")
     degree = max(k for k in range(3) if np.any(operator[k] != 0))
     if spec.q_order < degree:
         fail("observer.q_filter.order", f"a Q filter of order {spec.q_order} leaves the EFO "

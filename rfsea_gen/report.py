@@ -200,14 +200,12 @@ def _simulation_section(designs, figures) -> Section:
     return s
 
 
-def _control_section(model, designs, figures) -> Section:
+def _control_section(model, designs, ctl, figures) -> Section:
     from . import control
 
     s = Section("7. Force and impedance control of the XY stage")
-    try:
-        ctl = control.design_controller(model, designs)
-    except control.ControlError as err:
-        s.text(f"No controller for this topology: {err}")
+    if ctl is None:
+        s.text("This topology has no controller (see the note of `generate`).")
         return s
     s.text("Inner spring-force loop (feedforward, feedback, disturbance observer on a "
            "nominal model) and the outer impedance law F_r = M_g x_l'' + B_g x_l' + K_g x_l. "
@@ -238,24 +236,23 @@ def _generated_section(files) -> Section:
     return s
 
 
-def build_report(derivation: Derivation, generated_files=(), progress=print) -> Report:
+def build_report(derivation: Derivation, designs, controller=None, generated_files=(),
+                 progress=print) -> Report:
     """Every stage's results for one topology, in reading order.
 
-    ``progress`` is called with a short message before each long step.
+    ``designs`` are the observer designs, ``controller`` the controller design
+    (None: the topology has none). ``progress`` is called with a short
+    message before each step.
     """
-    from .model import numeric_model
-    from .observers import design
-
     figures: dict = {}
-    model = numeric_model(derivation)
-    designs = design(derivation.topology, model)
+    model = designs.model
     steps = [("topology", lambda: _topology_section(derivation)),
              ("derivation", lambda: _derivation_section(derivation)),
              ("checks", lambda: _checks_section(derivation)),
              ("frequency responses", lambda: _frf_section(derivation, model, figures)),
              ("observers", lambda: _observer_section(designs)),
              ("simulation", lambda: _simulation_section(designs, figures)),
-             ("control", lambda: _control_section(model, designs, figures)),
+             ("control", lambda: _control_section(model, designs, controller, figures)),
              ("generated files", lambda: _generated_section(generated_files))]
     sections = []
     for k, (label, make) in enumerate(steps, 1):

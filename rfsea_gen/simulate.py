@@ -1,16 +1,23 @@
 """Simulation of the paper's observer study (Section III-C, Figs. 9 and 10).
 
 The plant is integrated numerically with scipy's ``solve_ivp`` (DOP853, tight
-tolerances) one sample interval at a time, so the motor torque is exactly a
+tolerances) one sample interval at a time, so the torque is exactly a
 zero-order hold (it is a digital command) while the external force varies
 continuously. The encoders are quantised; the observers run on the quantised
 samples only. The plant may be a different topology from the observers'
 model (two-mass observers on the unlumped plant reproduce Fig. 9).
+
+Inputs, for any topology: a case's force drives the FIRST estimated input of
+the plant (other estimated inputs are zero) and its torque the FIRST known
+input (other known inputs are zero; a plant without a known input gets no
+torque). The observers are told the same torque on their model's first
+known input, and the estimates reported are those of the first estimated
+input of the observers' model.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -23,13 +30,14 @@ __all__ = ["CASES", "Case", "SimulationResult", "simulate", "run_observers", "rm
 
 @dataclass(frozen=True)
 class Case:
-    """An excitation: sinusoidal external force and motor torque."""
+    """An excitation: a sinusoidal external force on the first estimated input and a
+    sinusoidal torque on the first known input."""
 
     name: str
     description: str
     force_amplitude: float = 50.0      # N
     force_hz: float = 1.0
-    torque_amplitude: float = 0.0      # N m
+    torque_amplitude: float = 0.0      # in the first known input's unit
     torque_hz: float = 8.0
     duration: float = 3.0              # s
     settle: float = 1.0                # s excluded from the RMS
@@ -40,22 +48,34 @@ class Case:
     def torque(self, t):
         return self.torque_amplitude * np.sin(2 * np.pi * self.torque_hz * np.asarray(t))
 
+    def describe(self, model: Model) -> str:
+        """The case in the words of ``model``: its first estimated and known input."""
+        text = (f"external force {self.force_amplitude:g} N at {self.force_hz:g} Hz "
+                f"on {model.estimated[0]}")
+        if not model.inputs:
+            return text + " (no known input)"
+        if self.torque_amplitude == 0:
+            return text + f", nothing on {model.inputs[0]}"
+        return text + (f" and {self.torque_amplitude:g} at {self.torque_hz:g} Hz "
+                       f"on {model.inputs[0]}")
+
 
 CASES = {
-    "paper-1": Case("paper-1", "external force 50 N at 1 Hz, no motor torque"),
-    "paper-2": Case("paper-2", "external force 50 N at 1 Hz and motor torque 0.0552 N m at 8 Hz",
-                    torque_amplitude=0.0552),
+    "paper-1": Case("paper-1", "external force 50 N at 1 Hz, nothing on the first known input"),
+    "paper-2": Case("paper-2", "external force 50 N at 1 Hz and 0.0552 at 8 Hz on the first "
+                    "known input", torque_amplitude=0.0552),
 }
 
 
 @dataclass(frozen=True)
 class SimulationResult:
-    case: Case
+    case: Case                 # as run: its description names the plant's inputs
     t: np.ndarray
     true_force: np.ndarray
     estimates: dict            # name -> estimate at each sample
     measurements: np.ndarray   # quantised samples, (n_samples, n_measured)
     rms: dict = field(default_factory=dict)
+    force_name: str = "F_ext"  # the estimated input the estimates are of
 
 
 def rms(error: np.ndarray) -> float:
@@ -63,14 +83,20 @@ def rms(error: np.ndarray) -> float:
 
 
 def _plant_samples(plant: Model, case: Case, T: float, n_samples: int):
-    """All coordinates of the plant at the sample instants, torque held per sample."""
+    """All coordinates of the plant at the sample instants, and the torque applied.
+
+    The torque drives the first known input, held per sample (zero without a
+    known input); the force drives the first estimated input.
+    """
     n = plant.n_dof
     A, input_columns, _ = plant.plant_state_space()
-    known = [plant.all_inputs.index(u) for u in plant.inputs]
-    estimated = [plant.all_inputs.index(u) for u in plant.estimated]
-    b_torque = input_columns[:, known[0]] if known else np.zeros(2 * n)
-    b_force = input_columns[:, estimated[0]]
-    torque = case.torque(np.arange(n_samples) * T)
+    torque = case.torque(np.arange(n_samples) * T) * np.ones(n_samples)
+    if plant.inputs:
+        b_torque = input_columns[:, plant.all_inputs.index(plant.inputs[0])]
+    else:
+        b_torque = np.zeros(2 * n)
+        torque = np.zeros(n_samples)
+    b_force = input_columns[:, plant.all_inputs.index(plant.estimated[0])]
     x = np.zeros(2 * n)
     states = np.empty((n_samples, 2 * n))
     scale = np.maximum(np.abs(plant.embedding).max(axis=0), 1e-300)
@@ -88,16 +114,33 @@ def _plant_samples(plant: Model, case: Case, T: float, n_samples: int):
 
 
 def run_observers(designs: Designs, torque: np.ndarray, measured: np.ndarray) -> dict:
-    """KF, EFO and static (spring-force) estimates from sampled signals."""
+    """KF, EFO and static estimates of the first estimated input from sampled signals.
+
+    ``torque`` is either one signal, the first known input (the others are
+    zero), or one column per known input of the observers' model. The static
+    estimate is the EFO operator's ``s^0`` term (for the RFSEA the spring
+    force ``K_s x_s``).
+    """
     kf, efo = designs.kalman, designs.efo
     n_x = kf.Ad.shape[0]
     n_e = len(designs.model.estimated)
+    n_u = kf.Bd.shape[1]
+    n_k = len(measured)
+    torque = np.asarray(torque, float)
+    if torque.ndim == 2:
+        if torque.shape != (n_k, n_u):
+            raise ValueError(f"torque: expected {n_k} samples of {n_u} known inputs, got "
+                             f"shape {torque.shape}")
+        u = torque
+    else:
+        u = np.zeros((n_k, n_u))
+        if n_u:
+            u[:, 0] = torque
     x = np.zeros(n_x)
     xi = np.zeros((measured.shape[1], efo.order))
-    u = torque.reshape(len(torque), -1)
-    out_kf = np.empty(len(torque))
-    out_efo = np.empty(len(torque))
-    for k in range(len(torque)):
+    out_kf = np.empty(n_k)
+    out_efo = np.empty(n_k)
+    for k in range(n_k):
         y = measured[k]
         x = x + kf.M @ (y - kf.C @ x)
         out_kf[k] = x[n_x - n_e]
@@ -109,13 +152,18 @@ def run_observers(designs: Designs, torque: np.ndarray, measured: np.ndarray) ->
 
 
 def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True) -> SimulationResult:
-    """Run one case: integrate the plant, sample and quantise, run the observers."""
+    """Run one case: integrate the plant, sample and quantise, run the observers.
+
+    The estimates are those of the first estimated input of the observers'
+    model; the true force is the case's force on the plant's first estimated
+    input.
+    """
+    missing = [name for name in designs.model.outputs if name not in plant.coordinates]
+    if missing:
+        raise ValueError(f"the plant {plant.name} has no coordinate {missing[0]}")
     T = designs.kalman.sample_time
     n_samples = int(round(case.duration / T)) + 1
     coordinates, torque = _plant_samples(plant, case, T, n_samples)
-    missing = [name for name in designs.model.outputs if name not in plant.coordinates]
-    if missing:
-        raise ValueError(f"the plant has no coordinate {missing[0]}")
     columns = [plant.coordinates.index(name) for name in designs.model.outputs]
     measured = coordinates[:, columns]
     if quantise:
@@ -126,7 +174,8 @@ def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True) 
     true_force = case.force(t)
     settled = t >= case.settle
     errors = {name: rms(est[settled] - true_force[settled]) for name, est in estimates.items()}
-    return SimulationResult(case, t, true_force, estimates, measured, errors)
+    return SimulationResult(replace(case, description=case.describe(plant)), t, true_force,
+                            estimates, measured, errors, designs.model.estimated[0])
 
 
 def figure(results: dict, title: str = ""):
@@ -140,11 +189,11 @@ def figure(results: dict, title: str = ""):
 
     fig, axes = plt.subplots(2, len(results), figsize=(6 * len(results), 6), squeeze=False,
                              sharex=True)
-    styles = {"spring": ("spring force $K_s x_s$", "tab:gray"), "efo": ("EFO", "tab:blue"),
+    styles = {"spring": ("static estimate", "tab:gray"), "efo": ("EFO", "tab:blue"),
               "kf": ("KF", "tab:red")}
     for col, (label, r) in enumerate(results.items()):
         top, bottom = axes[0, col], axes[1, col]
-        top.plot(r.t, r.true_force, "k", lw=2, label="true $F_{ext}$")
+        top.plot(r.t, r.true_force, "k", lw=2, label=f"true {r.force_name}")
         for name, est in r.estimates.items():
             text, color = styles.get(name, (name, None))
             top.plot(r.t, est, color=color, lw=1, label=text)

@@ -129,8 +129,8 @@ class Input:
 class Reference:
     """A printed equation to check the derivation against.
 
-    ``printed`` holds the parsed expression (``equation``: an
-    :class:`sympy.Equality`; ``transfer``: a dict ``(output, input) -> expr``;
+    ``printed`` holds the parsed expression (``equation``: a pair
+    ``(lhs, rhs)``; ``transfer``: a dict ``(output, input) -> expr``;
     otherwise an expression) and ``text`` the text as written in the file.
     """
 
@@ -600,10 +600,20 @@ def _energies(r, raw, names, coordinates, dims):
         full = f"energy.{key}"
         e = r.expression(full, _dig(raw, full), _without_inputs(names, raw), coordinates,
                          required=required)
+        _check_derivative_order(r, full, e, coordinates, 0 if key == "potential" else 1, label)
         if e != 0:
             r.dimension(full, e, dims, expected, f"the {label}")
         out.append(e)
     return tuple(out)
+
+
+def _check_derivative_order(r, key, e, coordinates, highest, label):
+    """Energies are functions of q (and q' for T and D), never of higher derivatives."""
+    for c in coordinates:
+        if e.has(c.acceleration) or (highest == 0 and e.has(c.velocity)):
+            what = "velocities" if highest == 0 else "accelerations"
+            r.fail(key, f"the {label} cannot depend on {what} (it has "
+                        f"diff({c.name}{', 2' if e.has(c.acceleration) else ''}))")
 
 
 def _without_inputs(names, raw):
@@ -711,9 +721,9 @@ def _reference(r, raw, key, rname, kind, namespace, coordinates):
         if not isinstance(text, str) or text.count("=") != 1:
             r.fail(f"{key}.printed", "must be one equation 'lhs = rhs'")
         lhs, rhs = text.split("=")
-        printed = sp.Eq(r.expression(f"{key}.printed", lhs, namespace, coordinates),
-                        r.expression(f"{key}.printed", rhs, namespace, coordinates),
-                        evaluate=False)
+        # a pair, not sympy.Eq: Eq(0, 0) would collapse to True
+        printed = (r.expression(f"{key}.printed", lhs, namespace, coordinates),
+                   r.expression(f"{key}.printed", rhs, namespace, coordinates))
         return Reference(rname, kind, text, printed, erratum, options)
     printed = r.expression(f"{key}.printed", text, namespace, coordinates)
     if kind == "entry":
@@ -745,6 +755,8 @@ def _observer(r, raw, coordinates, inputs, measured):
     sample_time = 1e-3 if sample_time is None else sample_time
     if sample_time <= 0:
         r.fail(f"{base}.sample_time", f"must be positive (got {sample_time:g} s)")
+    if not 1e-7 <= sample_time <= 10.0:
+        r.fail(f"{base}.sample_time", f"{sample_time:g} s is outside 1e-7 s to 10 s")
     if r.table(raw, f"{base}.q_filter", required=False):
         r.keys(raw, f"{base}.q_filter", {"order", "cutoff_hz"})
     order = _dig(raw, f"{base}.q_filter.order")
@@ -755,6 +767,8 @@ def _observer(r, raw, coordinates, inputs, measured):
     cutoff = 25.0 if cutoff is None else cutoff
     if cutoff <= 0:
         r.fail(f"{base}.q_filter.cutoff_hz", f"must be positive (got {cutoff:g})")
+    if cutoff < 1e-3:
+        r.fail(f"{base}.q_filter.cutoff_hz", f"{cutoff:g} Hz is below 1 mHz")
     if cutoff >= 0.5 / sample_time:
         r.fail(f"{base}.q_filter.cutoff_hz", f"{cutoff:g} Hz is not below the Nyquist "
                                              f"frequency {0.5 / sample_time:g} Hz")
@@ -806,8 +820,8 @@ def _sensors(r, raw, key, coordinates, measured):
             if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= limit:
                 r.fail(f"{where}.{label}", f"must be a positive integer up to {limit}")
             step = span / (value if label == "counts" else 2**value)
-        if not step > 0:
-            r.fail(where, f"the quantisation step must be positive (got {step:g})")
+        if not 1e-15 <= step <= 1e6:
+            r.fail(where, f"the quantisation step must be between 1e-15 and 1e6 (got {step:g})")
         steps[name] = step
     for name in measured:
         if name not in steps:

@@ -85,3 +85,27 @@ def test_check_json(capsys):
     assert out["ok"] is True
     assert {"name", "status", "printed", "derived", "evidence"} <= set(out["checks"][0])
     assert {c["name"]: c["status"] for c in out["checks"]}["a8"] == "erratum"
+
+
+def _with_reference(block):
+    return (DERIVE / "rfsea.toml").read_text() + "\n" + block
+
+
+def test_coordinate_free_equation_reference():
+    text = _with_reference('[references.trivial]\nkind = "equation"\nprinted = "0 = 0"\n')
+    results = {r.name: r for r in check(derive(loads(text)))}
+    assert results["trivial"].status == "agrees"
+
+
+@pytest.mark.parametrize("block, key", [
+    ('[references.far]\nkind = "denominator"\nmatrix = "A"\nrows = [99]\nprinted = "1"\n',
+     "references.far"),
+    ('[references.far]\nkind = "entry"\nmatrix = "B"\nrow = 9\ncol = 9\nprinted = "1"\n',
+     "references.far"),
+])
+def test_reference_outside_the_model_is_a_located_error(tmp_path, capsys, block, key):
+    path = tmp_path / "rfsea.toml"
+    path.write_text(_with_reference(block))
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert f": {key}: " in err and err.count("\n") == 1

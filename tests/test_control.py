@@ -10,13 +10,16 @@ import pytest
 
 from rfsea_gen import control as ctl_mod
 from rfsea_gen.cli import main
-from rfsea_gen.control import (IMPEDANCES, MODES, PUSH_SPEED, ControlError, check_stability,
-                               design_controller, mode, profile, realised_impedance,
-                               simulate_axis)
+from rfsea_gen.control import (IMPEDANCE_LIMIT, IMPEDANCES, MODES, PUSH_SPEED, ControlError,
+                               check_stability, design_controller, mode, profile,
+                               read_csv_profile, realised_impedance, simulate_axis)
+from rfsea_gen.lagrange import derive
 from rfsea_gen.model import numeric_model
 from rfsea_gen.observers import design
+from rfsea_gen.topology import loads
 
 from conftest import DERIVE, ROOT, SHIPPED, derivation
+from test_simulate import ONE_MASS, TWO_INPUTS, small
 
 _setups = {}
 
@@ -82,6 +85,124 @@ def test_bad_impedance_option(capsys, bad):
     assert main(["simulate", str(DERIVE / "rfsea.toml"), "--control", "impedance-low",
                  "--impedance", bad]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+@pytest.mark.parametrize("impedance", [(1e10, 700.0, 2000.0), (100.0, -1e300, 2000.0),
+                                       (100.0, 700.0, float("inf")), (float("nan"), 0, 0)])
+def test_extreme_impedance_is_refused(impedance):
+    with pytest.raises(ControlError, match="out of range") as err:
+        mode("impedance-low", impedance)
+    assert "\n" not in str(err.value)
+
+
+def test_impedance_at_the_limit_is_accepted():
+    m = mode("impedance-high", (IMPEDANCE_LIMIT, -IMPEDANCE_LIMIT, IMPEDANCE_LIMIT))
+    assert m.M_g == IMPEDANCE_LIMIT and m.B_g == -IMPEDANCE_LIMIT
+
+
+@pytest.mark.parametrize("bad", ["1e300,700,2000", "100,700,-1e12"])
+def test_extreme_impedance_on_the_command_line(capsys, bad):
+    assert main(["simulate", str(DERIVE / "rfsea.toml"), "--control", "impedance-low",
+                 "--impedance", bad]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "out of range" in err
+
+
+def test_csv_profile_limits_without_a_sample_time(tmp_path):
+    path = tmp_path / "long.csv"
+    path.write_text("t,F_ext\n0,0\n600,1\n")
+    assert read_csv_profile(str(path)).duration == 600.0
+    path.write_text("t,F_ext\n0,0\n600.5,1\n")
+    with pytest.raises(ControlError, match="at most 600 s"):
+        read_csv_profile(str(path))
+
+
+# --------------------------------------------------------------------------- any topology
+
+
+def _rfsea_measuring(measured):
+    """derive/rfsea.toml with another measured list (a sensor on each)."""
+    text = (DERIVE / "rfsea.toml").read_text()
+    text = text.replace('measured    = ["theta_m", "x_s"]', f"measured    = {measured!r}".replace(
+        "'", '"'))
+    text = text.replace("[observer.sensors.x_s]", f"[observer.sensors.{measured[-1]}]")
+    assert f'"{measured[-1]}"' in text
+    return text
+
+
+def test_plant_measuring_other_coordinates_reads_the_observer_model_outputs(tmp_path, capsys):
+    """The plant's own ``measured`` list plays no part: the loop measures what the
+    observers' model measures (theta_m, x_s), read from the plant's coordinates."""
+    text = _rfsea_measuring(["theta_m", "x_l"])
+    top = loads(text)
+    plant = numeric_model(derive(top))
+    assert plant.outputs == ("theta_m", "x_l")
+    m, designs, ctl = setup()
+    np.testing.assert_array_equal(ctl_mod._free_plant(plant, designs)[3],
+                                  ctl_mod._free_plant(m, designs)[3])
+    for control in MODES:
+        check_stability(ctl, plant, designs, mode(control))
+    prof = profile("paper-2", ctl)
+    own, other = (simulate_axis(designs, ctl, p, mode("impedance-high"), prof.force_x,
+                                prof.torque, 1.0, 0.5) for p in (m, plant))
+    np.testing.assert_allclose(other.measurements, own.measurements, rtol=0, atol=1e-12)
+    path = tmp_path / "plant.toml"
+    path.write_text(text)
+    assert main(["simulate", str(DERIVE / "rfsea.toml"), "--control", "impedance-high",
+                 "--plant", str(path), "--profile", "paper-2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["axes"]["x"]["rms"]["kf"] < 3.0
+
+
+def test_plant_without_a_measured_coordinate_is_a_control_error():
+    m, designs, ctl = setup()
+    plant, _ = small(TWO_INPUTS)
+    with pytest.raises(ControlError, match="no coordinate theta_m"):
+        check_stability(ctl, plant, designs, mode("zero-force"))
+
+
+def test_no_known_input_no_controller(tmp_path, capsys):
+    m, designs = small(ONE_MASS)
+    with pytest.raises(ControlError) as err:
+        design_controller(m, designs)
+    message = str(err.value)
+    assert message == ("onemass: the controller needs a known input (an actuator); this "
+                       "topology has none")
+    path = tmp_path / "onemass.toml"
+    path.write_text(ONE_MASS)
+    assert main(["simulate", str(path), "--control", "zero-force"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs a known input" in err
+    # nor a plant without one under a controller designed for another model
+    _, rfsea_designs, ctl = setup()
+    with pytest.raises(ControlError, match="the plant onemass has no known input"):
+        check_stability(ctl, m, rfsea_designs, mode("zero-force"))
+    # the open-loop observer study still runs
+    assert main(["simulate", str(path), "--case", "paper-1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["cases"]["paper-1"]["rms"]["kf"] < 2.0
+
+
+def test_two_known_inputs_the_controller_drives_the_first():
+    m, designs = small(TWO_INPUTS)
+    ctl = design_controller(m, designs)
+    assert (ctl.command, ctl.force, ctl.load) == ("F_1", "F_e", "x_b")
+    for control in MODES:
+        check_stability(ctl, m, designs, mode(control))
+    # open mode: the command is F_1, which pushes x_a forward (F_2 would pull it back)
+    r = simulate_axis(designs, ctl, m, mode("open"), zero, zero, 0.5, 0.1,
+                      reference=lambda t: 100.0 * np.ones_like(t))
+    assert np.all(r.torque == 100.0)
+    assert r.coordinates[-1, m.coordinates.index("x_a")] > 1e-3
+    assert r.rms["kf"] < 2.0, r.rms
+    # force control tracks the static estimate of F_e, and the observers follow F_e
+    prof = profile("paper-1", ctl)
+    r = simulate_axis(designs, ctl, m, mode("zero-force"), prof.force_x, prof.torque,
+                      prof.duration, prof.settle)
+    assert r.rms["kf"] < 2.0 and r.rms["efo"] < 4.0, r.rms
+    assert r.force_name == "F_e"
+    assert profile("paper-2", ctl).description == ("external force 50 N at 1 Hz and 0.0552 at "
+                                                   "8 Hz on F_1")
 
 
 # --------------------------------------------------------------------------- the paper's effects
@@ -184,6 +305,12 @@ def test_quantised_closed_loop_feeds_only_quantised_samples():
     ("t,F_ext\n0,1\n0,2\n", "increase strictly"),
     ("t,F_ext\n", "no data rows"),
     ("t,F_ext\n0,1\n1,inf\n", "not finite"),
+    ("t,F_ext\n0,1\ninf,2\n", "not finite"),
+    ("t,F_ext\n0,1\nnan,2\n", "not finite"),
+    ("t,F_ext\n0,1\n601,2\n", "at most 600 s"),
+    ("t,F_ext\n0,1\n1e300,2\n", "at most 600 s"),
+    ("t,F_ext\n0,1\n0.005,2\n", "at least 10 samples"),
+    ("t,F_ext\n0,1\n1e-300,2\n", "at least 10 samples"),
 ])
 def test_csv_profile_errors(tmp_path, capsys, content, message):
     path = tmp_path / "force.csv"

@@ -149,3 +149,70 @@ def test_batch_estimate_rejects_bad_logs():
         mod.estimate(np.zeros(10), np.zeros(10), np.zeros(9))
     with pytest.raises(ValueError, match="finite"):
         mod.estimate(np.zeros(3), np.array([0.0, np.nan, 0.0]), np.zeros(3))
+
+
+def test_unwritable_output_is_one_line(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    good = str(DERIVE / "rfsea.toml")
+    for argv in (["generate", "--out", str(blocker), good],
+                 ["report", good, "--out", str(blocker)],
+                 ["simulate", good, "--plot", str(tmp_path / "plot.txt")],
+                 ["simulate", good, "--plot", str(blocker / "x.png")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.splitlines()[-1]  # after any progress lines
+        assert err.startswith("rfsea-gen: error: ") and ("cannot write" in err or ".png" in err), err
+        assert ".tmp" not in err
+
+
+def test_generation_of_several_topologies_is_all_or_nothing(tmp_path, capsys):
+    out = tmp_path / "gen"
+    out.mkdir()
+    (out / "rfsea_twomass").write_text("not a directory")
+    files = [str(DERIVE / "rfsea.toml"), str(DERIVE / "rfsea_twomass.toml")]
+    assert main(["generate", "--out", str(out), *files]) == 2
+    assert "cannot write" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["rfsea_twomass"]  # rfsea/ not left behind
+
+
+def test_report_is_all_or_nothing(tmp_path, capsys):
+    out = tmp_path / "rep"
+    (out / "report.md").mkdir(parents=True)
+    assert main(["report", str(DERIVE / "rfsea.toml"), "--out", str(out)]) == 2
+    capsys.readouterr()
+    assert sorted(p.name for p in out.iterdir()) == ["report.md"]
+
+
+PASSIVE = """
+[topology]
+name = "passive"
+description = "a mass on a spring, pushed by an unknown force: nothing to actuate"
+[parameters]
+m = { value = 2.0, unit = "kg" }
+c = { value = 800.0, unit = "N/m" }
+b = { value = 4.0, unit = "N*s/m" }
+[coordinates]
+z = { unit = "m" }
+[energy]
+kinetic = "1/2*m*diff(z)^2"
+potential = "1/2*c*z^2"
+dissipation = "1/2*b*diff(z)^2"
+[inputs]
+F_e = { unit = "N", acts_on = "z", estimated = true }
+[model]
+independent = ["z"]
+measured = ["z"]
+[observer.sensors.z]
+step = 1e-6
+[observer.noise.random_walk]
+F_e = 1.0e3
+"""
+
+
+def test_topology_without_a_controller_gets_its_observers(tmp_path, capsys):
+    path = tmp_path / "passive.toml"
+    path.write_text(PASSIVE)
+    assert main(["generate", "--out", str(tmp_path / "gen"), str(path)]) == 0
+    assert "no controller" in capsys.readouterr().err
+    names = sorted(p.name for p in (tmp_path / "gen" / "passive").iterdir())
+    assert names == ["passive_context.json", "passive_observer.h", "passive_observer.py"]

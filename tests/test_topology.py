@@ -150,3 +150,23 @@ def test_overridden_values_are_validated():
         top.with_values({"M_l": -1.0})
     with pytest.raises(TopologyError, match="parameters.M_q: no such parameter"):
         top.with_values({"M_q": 1.0})
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("1/2*M_s*diff(x_s)^2", "1/2*M_s*diff(x_s)^2 + M_s*x_s*diff(x_s,2)", "energy.kinetic"),
+    ('"1/2*K_s*x_s^2"', '"1/2*K_s*x_s^2 + 1/2*M_s*diff(x_s)^2"', "energy.potential"),
+    ("1/2*B_s*diff(x_s)^2", "1/2*B_s*diff(x_s)^2 + B_s*x_s*diff(x_s,2)", "energy.dissipation"),
+])
+def test_energies_depend_only_on_coordinates_and_velocities(old, new, key):
+    err = _error(_replace(old, new))
+    assert err.key == key and "cannot depend on" in err.message
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("sample_time = 1e-3", "sample_time = 1e-300", "observer.sample_time"),
+    ("cutoff_hz = 25.0", "cutoff_hz = 1e-300", "observer.q_filter.cutoff_hz"),
+    ("range = 0.01\nbits = 13", "range = 1e300\nbits = 1", "observer.sensors.x_s"),
+])
+def test_extreme_observer_settings_are_refused(old, new, key):
+    err = _error(_replace(old, new))
+    assert err.key == key, str(err)
