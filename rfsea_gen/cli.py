@@ -176,7 +176,8 @@ def cmd_check(args) -> int:
                           "checks": [r.as_dict() for r in results], "ok": ok}, indent=2))
         return 0 if ok else 1
     if not results:
-        print(f"{d.topology.name}: no reference equations in {args.topology}")
+        print(f"{d.topology.name}: no reference equations in {args.topology}; nothing to check")
+        return 0
     for r in results:
         print(f"{r.name:8s} {r.status.upper():13s} {r.kind}")
         print(f"    printed: {r.printed}")
@@ -445,8 +446,9 @@ def build_parser() -> argparse.ArgumentParser:
     tf = sub.add_parser("tf", help="print the transfer matrix")
     for q in (ss, tf):
         q.add_argument("topology")
-        q.add_argument("--json", action="store_true", help="one JSON object on stdout")
-        q.add_argument("--latex", action="store_true", help="symbolic matrices as LaTeX")
+        form = q.add_mutually_exclusive_group()
+        form.add_argument("--json", action="store_true", help="one JSON object on stdout")
+        form.add_argument("--latex", action="store_true", help="symbolic matrices as LaTeX")
         q.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                        help="override a parameter value (repeatable)")
     ss.set_defaults(run=cmd_ss)
@@ -479,7 +481,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="external force: paper-1, paper-2, push, stepping or a CSV with "
                           "columns t, F_ext[, F_ext_y] (implies the closed-loop stage)")
     sim.add_argument("--impedance", metavar="M_G,B_G,K_G",
-                     help="custom impedance for the impedance modes (checked for stability)")
+                     help="custom impedance for the impedance modes (checked for stability); "
+                          "write a value list that starts with a minus as --impedance=-1,0,0")
     sim.add_argument("--integrator", choices=["exact", "ivp"],
                      help="plant integration of the closed-loop stage: exact discretisation "
                           "(default) or solve_ivp per sample")

@@ -18,9 +18,9 @@ import numpy as np
 
 from .model import Model
 
-__all__ = ["Mode", "Response", "FrequencyResponse", "frequency_grid", "state_space",
-           "poles", "numerator", "zeros", "modes", "frequency_response", "figure", "report_lines",
-           "DEFAULT_BAND", "DEFAULT_POINTS"]
+__all__ = ["Mode", "Response", "FrequencyResponse", "frequency_grid", "poles", "numerator",
+           "zeros", "modes", "frequency_response", "figure", "report_lines", "DEFAULT_BAND",
+           "DEFAULT_POINTS"]
 
 #: Default band in Hz and number of log-spaced points.
 DEFAULT_BAND = (0.5, 200.0)
@@ -98,14 +98,9 @@ def frequency_grid(fmin: float = DEFAULT_BAND[0], fmax: float = DEFAULT_BAND[1],
     return np.logspace(np.log10(fmin), np.log10(fmax), points)
 
 
-def state_space(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Non-augmented ``A``, ``B`` (all inputs), ``C`` (all coordinates)."""
-    return model.plant_state_space()
-
-
 def poles(model: Model) -> np.ndarray:
     """The model's poles: eigenvalues of the non-augmented state matrix."""
-    return np.linalg.eigvals(state_space(model)[0])
+    return np.linalg.eigvals(model.plant_state_space()[0])
 
 
 def numerator(model: Model, output: str, input: str) -> np.ndarray:
@@ -117,7 +112,7 @@ def numerator(model: Model, output: str, input: str) -> np.ndarray:
     """
     from scipy import signal
 
-    A, B, C = state_space(model)
+    A, B, C = model.plant_state_space()
     i, j = model.coordinates.index(output), model.all_inputs.index(input)
     num, _ = signal.ss2tf(A, B[:, [j]], C[[i]], np.zeros((1, 1)))
     coefficients = np.asarray(num[0], dtype=float)

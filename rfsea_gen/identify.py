@@ -191,6 +191,10 @@ def _rows(path, reader, header, pairs):
     for key, (first, second, form) in pairs.items():
         a, b = np.array(cells[first]), np.array(cells[second])
         g = a + 1j * b if form == "re" else 10 ** (a / 20) * np.exp(1j * np.radians(b))
+        bad = np.flatnonzero(~np.isfinite(g))
+        if bad.size:
+            raise IdentifyError(path, f"column {first!r}", f"the response is not finite at "
+                                f"{freq[bad[0]]:g} Hz (a magnitude beyond range?)")
         zero = np.flatnonzero(np.abs(g) == 0)
         if zero.size:
             raise IdentifyError(path, f"column {first!r}", f"the response is zero at "

@@ -835,7 +835,7 @@ def _intensities(r, raw, key, allowed, what):
     out = {}
     for name in table:
         if name not in allowed:
-            r.fail(f"{key}.{name}", f"is not a {what}")
+            r.fail(f"{key}.{name}", f"is not {'an' if what[0] in 'aeiou' else 'a'} {what}")
         value = r.number(raw, f"{key}.{name}")
         if value < 0:
             r.fail(f"{key}.{name}", f"a noise intensity cannot be negative (got {value:g})")

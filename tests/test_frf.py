@@ -27,7 +27,7 @@ def test_responses_equal_transfer_and_resolvent(rfsea):
     s = 2j * np.pi * f
     assert fr.values.shape == (50, len(m.coordinates), len(m.all_inputs))
     np.testing.assert_allclose(fr.values, m.transfer(s), rtol=1e-12)
-    A, B, C = frf.state_space(m)
+    A, B, C = m.plant_state_space()
     resolvent = np.stack([C @ np.linalg.solve(sk * np.eye(len(A)) - A, B) for sk in s])
     np.testing.assert_allclose(fr.values, resolvent, rtol=1e-8)
     assert fr.inputs == ("tau_m", "F_ext") and fr.outputs == ("theta_m", "x_s", "x_l")
@@ -83,7 +83,7 @@ def test_two_mass_model_has_no_load_antiresonance(twomass):
 def test_numerators_reproduce_the_responses(rfsea):
     """The cleaned numerator over det(sI - A) is the response; no spurious zeros."""
     m = _model(rfsea)
-    A, _, _ = frf.state_space(m)
+    A, _, _ = m.plant_state_space()
     s = 2j * np.pi * np.array([0.7, 3.0, 10.0, 19.0, 150.0])
     G = m.transfer(s)
     for i, output in enumerate(m.coordinates):
