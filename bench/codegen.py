@@ -202,8 +202,11 @@ def bench_c(name, steps, workdir):
     if proc.returncode:
         raise RuntimeError(proc.stderr)
     ours_warnings = [ln for ln in proc.stderr.splitlines() if f"{name}_observer.h" in ln]
-    out = subprocess.run([str(binary)], capture_output=True, text=True, check=True).stdout.split()
-    ours, theirs, s_ours, s_casadi = map(float, out)
+    # the machine is shared: the fastest of several runs estimates each side's cost
+    runs = [list(map(float, subprocess.run([str(binary)], capture_output=True, text=True,
+                                           check=True).stdout.split())) for _ in range(3)]
+    ours, theirs = min(r[0] for r in runs), min(r[1] for r in runs)
+    s_ours, s_casadi = runs[0][2], runs[0][3]
     agree = abs(s_ours - s_casadi) / max(abs(s_casadi), 1e-300)
     return ours, theirs, agree, len(ours_warnings), Path(compiler).name
 

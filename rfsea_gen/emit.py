@@ -84,6 +84,48 @@ def _terms(row, kind, names=None):
     return out
 
 
+#: When each kind of term is ready within one step, in operation latencies:
+#: inputs and samples are known before the step starts, states are carried
+#: over from the previous step, the innovation costs one subtraction.
+_READY = {"input": -2, "measured": -2, "state": 0, "filter": 0, "innovation": 1}
+
+
+def _sum_tree(terms) -> object:
+    """The order of additions that finishes a sum soonest, as nested index pairs.
+
+    Each term is ready after its own inputs and its multiplication; the two
+    earliest partial sums are added first (Huffman's rule on ready times), so
+    a step's dependency chain through the states is as short as it can be.
+    The order is fixed by the parentheses the templates print: IEEE
+    arithmetic never reorders it. Ties go by position, so output is stable.
+    """
+    import heapq
+
+    heap = [(_READY.get(t["kind"], 0) + (0 if t["one"] else 1), k, k)
+            for k, t in enumerate(terms)]
+    heapq.heapify(heap)
+    order = len(terms)
+    while len(heap) > 1:
+        t1, _, a = heapq.heappop(heap)
+        t2, _, b = heapq.heappop(heap)
+        heapq.heappush(heap, (max(t1, t2) + 1, order, [a, b]))
+        order += 1
+    return heap[0][2] if heap else None
+
+
+def _add_trees(value):
+    """Give every row with ``terms`` its addition order ``tree``."""
+    if isinstance(value, dict):
+        if "terms" in value:
+            value["tree"] = _sum_tree(value["terms"])
+        for v in value.values():
+            _add_trees(v)
+    elif isinstance(value, list):
+        for v in value:
+            _add_trees(v)
+    return value
+
+
 def comment_text(text: str) -> str:
     """Text safe in a C block comment and a Python docstring.
 
@@ -172,6 +214,8 @@ def context(designs: Designs, topology, derivation, controller=None) -> dict:
             "spectral_radius": literal(float(np.max(np.abs(efo.poles)))),
         },
     }
+    _add_trees(ctx["kf"])
+    _add_trees(ctx["efo"])
     if controller is not None:
         ctx["control"] = _control_context(designs, controller)
     return _sorted(ctx)
