@@ -865,32 +865,7 @@ def realised_impedance(result: AxisResult, hz: float, periods_from: float) -> co
 
 def figure(results: dict, title: str = ""):
     """Estimates and errors per axis (like the paper's Figs. 13-15)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .simulate import estimates_figure
 
-    fig, axes = plt.subplots(2, len(results), figsize=(6 * len(results), 6), squeeze=False,
-                             sharex=True)
-    styles = {"spring": ("static estimate", "tab:gray"), "efo": ("EFO", "tab:blue"),
-              "kf": ("KF", "tab:red")}
-    for col, (axis, r) in enumerate(results.items()):
-        top, bottom = axes[0, col], axes[1, col]
-        top.plot(r.t, r.true_force, "k", lw=2, label=f"true {r.force_name}")
-        for name, est in r.estimates.items():
-            text, color = styles[name]
-            top.plot(r.t, est, color=color, lw=1, label=text)
-            bottom.plot(r.t, est - r.true_force, color=color, lw=1,
-                        label=f"{text}: RMS {r.rms[name]:.2f} N")
-        top.set_title(f"axis {axis}", fontsize=9)
-        top.set_ylabel("force [N]")
-        bottom.set_ylabel("estimation error [N]")
-        bottom.set_xlabel("time [s]")
-        bottom.axvspan(0, r.settle, color="0.92", zorder=0)
-        for ax in (top, bottom):
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=7, loc="upper right")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    return fig
-
+    return estimates_figure({f"axis {axis}": (r, r.settle) for axis, r in results.items()},
+                            title)

@@ -25,7 +25,8 @@ from scipy.integrate import solve_ivp
 from .model import Model
 from .observers import Designs
 
-__all__ = ["CASES", "Case", "SimulationResult", "simulate", "run_observers", "rms"]
+__all__ = ["CASES", "Case", "SimulationResult", "simulate", "run_observers", "rms",
+           "figure", "estimates_figure"]
 
 
 @dataclass(frozen=True)
@@ -179,19 +180,26 @@ def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True) 
 
 
 def figure(results: dict, title: str = ""):
-    """Estimates and errors like the paper's Figs. 9/10: one column per case.
+    """Estimates and errors like the paper's Figs. 9/10: one column per case."""
+    return estimates_figure({f"{label}: {r.case.description}": (r, r.case.settle)
+                             for label, r in results.items()}, title)
 
-    ``results`` maps a label to a :class:`SimulationResult`.
+
+def estimates_figure(columns: dict, title: str = ""):
+    """True and estimated force (top) and the errors (bottom), one column each.
+
+    ``columns`` maps a column title to ``(result, settling time)``; a result
+    has ``t``, ``true_force``, ``estimates``, ``rms`` and ``force_name``.
     """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(results), figsize=(6 * len(results), 6), squeeze=False,
+    fig, axes = plt.subplots(2, len(columns), figsize=(6 * len(columns), 6), squeeze=False,
                              sharex=True)
     styles = {"spring": ("static estimate", "tab:gray"), "efo": ("EFO", "tab:blue"),
               "kf": ("KF", "tab:red")}
-    for col, (label, r) in enumerate(results.items()):
+    for col, (label, (r, settle)) in enumerate(columns.items()):
         top, bottom = axes[0, col], axes[1, col]
         top.plot(r.t, r.true_force, "k", lw=2, label=f"true {r.force_name}")
         for name, est in r.estimates.items():
@@ -199,11 +207,11 @@ def figure(results: dict, title: str = ""):
             top.plot(r.t, est, color=color, lw=1, label=text)
             bottom.plot(r.t, est - r.true_force, color=color, lw=1,
                         label=f"{text}: RMS {r.rms[name]:.2f} N")
-        top.set_title(f"{label}: {r.case.description}", fontsize=9)
+        top.set_title(label, fontsize=9)
         top.set_ylabel("force [N]")
         bottom.set_ylabel("estimation error [N]")
         bottom.set_xlabel("time [s]")
-        bottom.axvspan(0, r.case.settle, color="0.92", zorder=0)
+        bottom.axvspan(0, settle, color="0.92", zorder=0)
         for ax in (top, bottom):
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7, loc="upper right")
