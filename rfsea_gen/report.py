@@ -13,6 +13,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import math
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -200,6 +201,13 @@ def _simulation_section(designs, figures) -> Section:
     return s
 
 
+_GAIN_NAMES = {"kp": "feedback gain k_p", "kd": "derivative gain k_d [s]",
+               "tau_d": "derivative filter tau_d [s]", "wc": "loop bandwidth w_c [rad/s]",
+               "zeta_c": "loop damping zeta_c", "wf": "feedforward low-pass w_f [rad/s]",
+               "wq": "disturbance observer Q filter w_q [rad/s]",
+               "wd": "impedance differentiator w_d [rad/s]"}
+
+
 def _control_section(model, designs, ctl, figures) -> Section:
     from . import control
 
@@ -211,6 +219,15 @@ def _control_section(model, designs, ctl, figures) -> Section:
            "nominal model) and the outer impedance law F_r = M_g x_l'' + B_g x_l' + K_g x_l. "
            "Both axes are independent instances of the topology; every mode's closed loop "
            "is checked for stability before it is simulated.")
+    n = ctl.nominal
+    s.text(f"The controller drives {ctl.command} and controls the static estimate of "
+           f"{ctl.force}; the load coordinate is {ctl.load}. Nominal model P_n(s) = "
+           f"K_n w_n^2/(s^2 + 2 zeta_n w_n s + w_n^2) with K_n = {n.gain:.6g}, "
+           f"w_n = {n.wn / (2 * math.pi):.4g} Hz, zeta_n = {n.zeta:.3g}.")
+    s.table(["design value", "value"],
+            [(_GAIN_NAMES.get(k, k), f"{v:.6g}") for k, v in sorted(ctl.gains.items())]
+            + [("load mass (uncompensated)", f"{ctl.load_mass:.6g}"),
+               ("load damping (uncompensated)", f"{ctl.load_damping:.6g}")])
     rows = []
     for name, profile_name in (("zero-force", "push"), ("impedance-low", "stepping"),
                                ("impedance-middle", "stepping"),
