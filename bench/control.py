@@ -2,7 +2,7 @@
 
 One axis of the XY stage under impedance control (the paper's middle
 impedance) with the human-stepping profile: exact plant discretisation (ZOH
-torque, piecewise-linear force on a 10x finer grid), quantised encoders,
+torque, the force a local cubic on a 10x finer grid), quantised encoders,
 controller, Kalman filter and EFO, one sample at a time. Reported as simulated
 seconds per wall-clock second (best of 3) against the target of 50. The
 ``solve_ivp`` path is timed on a short run for comparison. The script is a

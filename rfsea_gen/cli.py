@@ -262,13 +262,14 @@ def cmd_simulate(args) -> int:
     act = _load(args.topology, args.param)
     designs = act.observers
     plant = _load(args.plant).model if args.plant else designs.model
-    if args.control or args.profile or args.impedance or args.integrator:
+    if args.control or args.profile or args.impedance:
         return _simulate_closed_loop(args, act, plant)
     cases = list(CASES) if args.case == "all" else [args.case]
     results = {}
     for c in cases:
         with progress_bar(f"simulate {c}", enabled=not args.json, unit="sample") as bar:
-            results[c] = simulate(designs, plant, CASES[c], progress=bar)
+            results[c] = simulate(designs, plant, CASES[c], progress=bar,
+                                  integrator=args.integrator or "exact")
     force_unit = act.topology.unit_text(designs.model.estimated[0])
     if args.plot:
         _save_plot(figure(results, f"observers: {designs.model.name}, plant: {plant.name}"),
@@ -466,6 +467,91 @@ def cmd_report(args) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- study
+
+
+def _study_file(name: str) -> Path:
+    """A study file, or the name of a shipped study (``unlumped``)."""
+    from .study import shipped_study
+
+    path = Path(name)
+    if not path.exists() and shipped_study(name) is not None:
+        return shipped_study(name)
+    return path
+
+
+def cmd_study(args) -> int:
+    from .emit import check_output_directory, figure_bytes, write_files
+    from .study import FORMATS, csv_text, parquet_bytes, read_study, run_study, summary
+    from .study.figures import FIGURES
+
+    if args.workers < 1:
+        raise UsageError("--workers", str(args.workers), "must be at least 1")
+    study = read_study(_study_file(args.study))
+    out = Path(args.out or f"{study.name}_study")
+    table = out / f"{study.name}{FORMATS[args.format]}"
+    check_output_directory(out, [table.name])
+    if args.format == "parquet":
+        _need_pyarrow()   # before the work, not after
+    with progress_bar(f"study {study.name}", total=study.runs, enabled=not args.json,
+                      unit="draw") as bar:
+        run = run_study(study, workers=args.workers, scheduler=args.scheduler, progress=bar)
+    files = {table: csv_text(run) if args.format == "csv" else parquet_bytes(run)}
+    if not args.no_figures and _has_matplotlib():
+        for suffix, make in FIGURES.items():
+            fig = make(run)
+            if fig is not None:
+                files[out / f"{study.name}_{suffix}.png"] = figure_bytes(fig, ".png")
+    write_files(files)   # all or nothing
+    result = summary(run)
+    if args.json:
+        return _print_json({**result, "files": sorted(str(p) for p in files)})
+    _print_study(result, run)
+    for path in sorted(files):
+        print(f"  written to {path}")
+    return 0
+
+
+def _need_pyarrow():
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise UsageError("--format", "parquet", "needs pyarrow: pip install "
+                         "'rfsea-gen[parquet]'") from None
+
+
+def _has_matplotlib() -> bool:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _print_study(result: dict, run) -> None:
+    from .estimates import Estimates
+
+    study = run.study
+    where = (f"Dask at {run.scheduler}" if run.scheduler else
+             f"{run.workers} worker{'s' * (run.workers > 1)}")
+    unit = study.designs[0].unit_text(next(u.name for u in study.designs[0].inputs
+                                           if u.estimated))
+    print(f"study {study.name}: {result['runs']} runs ({study.draws} draws x "
+          f"{len(study.designs)} observers' models x {len(study.combinations)} combinations "
+          f"of choices), plant {study.plant.name}, {result['scenario']}, seed {study.seed}, "
+          f"on {where}")
+    for name, group in result["designs"].items():
+        print(f"  observers of {name}: {group['ok']} ok, {group['refused']} refused, "
+              f"{group['failed']} failed; RMS error p5 / p50 / p95 / max:")
+        for key, label in Estimates.LABELS.items():
+            stats = group["rms"][key]
+            cells = " / ".join("-" if stats[k] is None else f"{stats[k]:.3f}"
+                               for k in ("p5", "p50", "p95", "max"))
+            print(f"    {label:15s} {cells} {unit}")
+        for reason in group["reasons"]:
+            print(f"    not ok: {reason}")
+
+
 # --------------------------------------------------------------------------- init
 
 
@@ -551,8 +637,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="custom impedance for the impedance modes (checked for stability); "
                           "write a value list that starts with a minus as --impedance=-1,0,0")
     sim.add_argument("--integrator", choices=INTEGRATORS,
-                     help="plant integration of the closed-loop stage: exact discretisation "
-                          "(default) or solve_ivp per sample")
+                     help="plant integration: exact discretisation (default) or solve_ivp "
+                          "per sample (the reference, about 100 times slower)")
 
     frf = command("frf", cmd_frf, "frequency responses of every input to every coordinate, "
                   "with resonances and antiresonances")
@@ -597,6 +683,24 @@ def build_parser() -> argparse.ArgumentParser:
     rep = command("report", cmd_report, "write a derivation report (HTML and Markdown) "
                   "a reviewer can read top to bottom")
     rep.add_argument("--out", required=True, metavar="DIR", help="output directory")
+
+    st = sub.add_parser("study", help="Monte Carlo design study: observer errors over "
+                        "plant parameter errors and hardware choices")
+    st.add_argument("study", metavar="STUDY.toml",
+                    help="the study file, or the name of a shipped study (unlumped)")
+    st.add_argument("--workers", type=int, default=1, metavar="N",
+                    help="local processes (default 1)")
+    st.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run on a dask.distributed scheduler (tcp://host:8786); needs "
+                         "pip install 'rfsea-gen[dask]'")
+    st.add_argument("--out", metavar="DIR",
+                    help="output directory (default: <study name>_study)")
+    st.add_argument("--format", choices=["csv", "parquet"], default="csv",
+                    help="the table's format (parquet needs pyarrow)")
+    st.add_argument("--no-figures", action="store_true", help="write the table only")
+    st.add_argument("--json", action="store_true",
+                    help="one JSON object on stdout: percentiles per observer")
+    st.set_defaults(run=cmd_study)
 
     init = sub.add_parser("init", help="write NAME.toml, a commented topology file to start "
                           "from, copied from an example")

@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 __all__ = ["RfseaError", "TopologyError", "DataError", "DesignError", "ControlError",
-           "UsageError", "OutputError", "one_line"]
+           "StudyError", "UsageError", "OutputError", "one_line"]
 
 
 def one_line(text) -> str:
@@ -59,6 +59,11 @@ class DesignError(TopologyError):
 
 class ControlError(DesignError):
     """A control setting that cannot work: an unstable loop, a bad mode or profile."""
+
+
+class StudyError(RfseaError):
+    """A study file that cannot be read or run: its topologies, distributions,
+    choices or scenario."""
 
 
 class UsageError(RfseaError):

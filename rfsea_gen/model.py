@@ -9,14 +9,14 @@ agree with it (a test checks that).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 import sympy as sp
 
 from .lagrange import Derivation, augmented_state_space
 
-__all__ = ["Model", "numeric_model", "evaluate"]
+__all__ = ["Model", "numeric_model", "parametric_model", "evaluate"]
 
 
 @dataclass(frozen=True)
@@ -106,19 +106,61 @@ def numeric_model(derivation: Derivation, values: Mapping | None = None) -> Mode
         Replaces the file's values; every parameter must be covered.
     """
     d = derivation
+    values = dict(d.topology.values if values is None else values)
+    return _assemble(d, values, lambda matrix: evaluate(matrix, values), _at_rest(d))
+
+
+def parametric_model(derivation: Derivation) -> Callable[[Mapping], Model]:
+    """``model(values)``: :func:`numeric_model` compiled once for many parameter values.
+
+    The derivation's matrices are turned into numpy functions of the
+    parameters (``sympy.lambdify``) once, so each call costs microseconds
+    instead of a symbolic substitution: what a Monte Carlo study over
+    thousands of plants needs. The results equal :func:`numeric_model`'s to
+    rounding (floating-point evaluation of each entry instead of exact
+    substitution, so a structural zero stays exactly zero but other entries
+    may differ in the last bit).
+    """
+    d = derivation
+    symbols = [p.symbol for p in d.topology.parameters]
+    compiled = {}
+
+    def evaluate_fast(matrix):
+        key = id(matrix)
+        if key not in compiled:
+            function = sp.lambdify(symbols, matrix, modules="numpy", cse=True)
+            compiled[key] = (matrix, function)   # the matrix kept alive: its id stays its own
+        return np.array(compiled[key][1](*current), dtype=float).reshape(matrix.shape) + 0.0
+
+    current: list = []
+    embedding = _at_rest(d)
+
+    def model(values: Mapping | None = None) -> Model:
+        values = dict(d.topology.values if values is None else values)
+        current[:] = [float(values[s]) for s in symbols]
+        return _assemble(d, values, evaluate_fast, embedding)
+    return model
+
+
+def _at_rest(d: Derivation) -> sp.Matrix:
+    """The embedding with every coordinate at zero (it is linear: it does not depend
+    on them, but a constraint may be written so that it seems to)."""
+    return d.embedding.xreplace({c.symbol: 0 for c in d.topology.coordinates})
+
+
+def _assemble(d: Derivation, values: dict, evaluate_at, embedding: sp.Matrix) -> Model:
+    """The :class:`Model` of ``d`` with each symbolic matrix evaluated by ``evaluate_at``."""
     top = d.topology
-    values = dict(top.values if values is None else values)
-    at_rest = {c.symbol: 0 for c in top.coordinates}
-    mass, damping, stiffness, forcing = (evaluate(m, values) for m in
+    mass, damping, stiffness, forcing = (evaluate_at(m) for m in
                                          (d.mass, d.damping, d.stiffness, d.forcing))
-    embedding = evaluate(d.embedding.xreplace(at_rest), values)
+    embedding = evaluate_at(embedding)
     solved = np.linalg.solve(mass, np.hstack([-stiffness, -damping, forcing]))
     A, B = augmented_state_space(solved, top.inputs, lambda r, c: np.zeros((r, c)), np.eye)
     if d.A is not None:
         # exact evaluation keeps structural zeros exactly zero
-        A, B = evaluate(d.A, values), evaluate(d.B, values)
-    C = evaluate(d.C, values)
-    D = evaluate(d.D, values)
+        A, B = evaluate_at(d.A), evaluate_at(d.B)
+    C = evaluate_at(d.C)
+    D = evaluate_at(d.D)
     return Model(name=top.name, states=d.states, inputs=d.inputs, estimated=d.estimated,
                  outputs=d.outputs, coordinates=d.coordinates, all_inputs=d.all_inputs,
                  parameters={str(k): float(v) for k, v in values.items()},

@@ -30,25 +30,28 @@ Integration
     * :func:`plant_discretisation`, exact for a linear plant:
       ``x[k+1] = Phi x[k] + Gamma tau[k] + f[k]`` with ``Phi``, ``Gamma`` the
       exact zero-order-hold discretisation and ``f[k]`` the exact response to
-      the external force taken as piecewise linear on a grid ``substeps``
-      times finer than the sample time (first-order hold through the
-      augmented matrix exponential).
+      the external force taken as piecewise linear or as a local cubic on a
+      grid ``substeps`` times finer than the sample time (through the
+      augmented matrix exponential); :func:`sample_states` runs it open loop.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 import scipy.linalg as la
 from scipy.integrate import solve_ivp
 
 from .errors import ControlError, DesignError
+from .lti import recurse
 from .model import Model
 from .observers import Designs, zoh
 
 __all__ = ["SampledPlant", "plant_io", "sensor_steps", "quantise", "plant_discretisation",
-           "simulate_log"]
+           "FORCE_HOLDS", "Discretisation", "sample_states", "simulate_log"]
 
 
 @dataclass(frozen=True)
@@ -139,28 +142,98 @@ def quantise(y: np.ndarray, steps: np.ndarray) -> np.ndarray:
     return np.round(y / steps) * steps
 
 
-def plant_discretisation(plant: SampledPlant, T: float, substeps: int):
-    """``(Phi, Gamma, W)``: ``x[k+1] = Phi x + Gamma tau[k] + W @ F[k*m : k*m + m + 1]``.
+#: How the exact integrator takes the external force between fine-grid points.
+FORCE_HOLDS = ("cubic", "linear")
+#: Fine-grid points of each hold, in sub-steps from the sub-step's start: the
+#: cubic's one before it and one beyond it, the line's two ends.
+_HOLD_POINTS = {"cubic": np.array([-1.0, 0.0, 1.0, 2.0]), "linear": np.array([0.0, 1.0])}
 
-    Exact for a torque held over the sample and an external force linear
-    between the ``m + 1`` fine-grid points of the sample (``m = substeps``).
+
+@dataclass(frozen=True)
+class Discretisation:
+    """``x[k+1] = Phi x[k] + Gamma tau[k] + W @ F_k`` of a :class:`SampledPlant`.
+
+    ``F_k`` are the force's values on the fine grid of sample ``k``
+    (:meth:`windows`): ``substeps + 1`` points from ``k T`` to ``(k + 1) T``,
+    plus ``lead`` before and after for the cubic hold. Unpacks as
+    ``Phi, Gamma, W = discretisation``.
     """
+
+    Phi: np.ndarray
+    Gamma: np.ndarray
+    W: np.ndarray
+    substeps: int
+    lead: int
+
+    def __iter__(self):
+        return iter((self.Phi, self.Gamma, self.W))
+
+    def windows(self, force, T: float, n_samples: int) -> np.ndarray:
+        """``F(k T + j T / m)``, ``j = -lead .. m + lead``, one row per sample."""
+        m, lead = self.substeps, self.lead
+        h = T / m
+        fine = np.asarray(force((np.arange(n_samples * m + 1 + 2 * lead) - lead) * h), float)
+        fine = np.broadcast_to(fine, (n_samples * m + 1 + 2 * lead,))
+        idx = np.arange(n_samples)[:, None] * m + np.arange(m + 1 + 2 * lead)[None]
+        return fine[idx]
+
+    def drive(self, force, T: float, n_samples: int) -> np.ndarray:
+        """``f[k] = W @ F_k``: the force's share of each sample's step, ``(n_samples, n_x)``."""
+        return self.windows(force, T, n_samples) @ self.W.T
+
+
+def plant_discretisation(plant: SampledPlant, T: float, substeps: int,
+                         hold: str = "linear") -> Discretisation:
+    """The plant's exact step over one sample, the torque held and the force ``hold``.
+
+    Over each of the ``m = substeps`` sub-steps of length ``h = T / m`` the
+    external force is the polynomial through its fine-grid values: the line
+    through the sub-step's two ends (``"linear"``: exact for a force
+    piecewise linear on the grid, such as a CSV profile) or the cubic
+    through the values at ``-h, 0, h, 2h`` from its start (``"cubic"``: an
+    error of the order of ``(h w)^4`` for a smooth force at ``w`` rad/s,
+    rounding level for the paper's sinusoids at ``m = 10``; it reads the
+    force one fine step before ``t = 0``). Both are integrated exactly
+    through the matrix exponential of the plant augmented with the
+    polynomial's Taylor chain.
+    """
+    points = _HOLD_POINTS[hold]
+    degree = len(points) - 1
     A, b_tau, b_F = plant.A, plant.b_tau, plant.b_F
     n = len(A)
     Phi, Gam = zoh(A, b_tau[:, None], T)
     h = T / substeps
-    M = np.zeros((n + 2, n + 2))   # [x, F, dF/h]: F' = dF/h over a sub-step
+    # x' = A x + b_F v0, v_i' = v_(i+1) / h: v0(s) = sum_i e_i (s/h)^i / i!
+    M = np.zeros((n + degree + 1, n + degree + 1))
     M[:n, :n], M[:n, n] = A, b_F
-    M[n, n + 1] = 1.0 / h
+    for i in range(degree):
+        M[n + i, n + i + 1] = 1.0 / h
     E = la.expm(M * h)
-    Ph, g0, g1 = E[:n, :n], E[:n, n], E[:n, n + 1]
-    W = np.zeros((n, substeps + 1))
+    Ph, G = E[:n, :n], E[:n, n:]
+    taylor = points[:, None] ** np.arange(degree + 1) / [math.factorial(i)
+                                                        for i in range(degree + 1)]
+    per_substep = G @ np.linalg.inv(taylor)      # weights of the hold's points
+    lead = int(-points[0])
+    W = np.zeros((n, substeps + 1 + 2 * lead))
     power = np.eye(n)
     for j in range(substeps - 1, -1, -1):   # sub-step j contributes Ph^(m-1-j)
-        W[:, j] += power @ (g0 - g1)
-        W[:, j + 1] += power @ g1
+        W[:, j:j + degree + 1] += power @ per_substep
         power = power @ Ph
-    return Phi, Gam[:, 0], W
+    return Discretisation(Phi, Gam[:, 0], W, substeps, lead)
+
+
+def sample_states(plant: SampledPlant, T: float, torque: np.ndarray, force,
+                  substeps: int = 10, hold: str = "cubic") -> np.ndarray:
+    """The plant's states at the sample instants ``k T``, from rest, open loop.
+
+    ``torque[k]`` is held over sample ``k`` (one value per sample); ``force(t)``
+    drives the first estimated input, held as ``hold`` on a grid ``substeps``
+    times finer than ``T`` (:func:`plant_discretisation`). Returns
+    ``(len(torque), n_x)``.
+    """
+    torque = np.asarray(torque, float)
+    step = plant_discretisation(plant, T, substeps, hold)
+    return recurse(step.Phi, step.drive(force, T, len(torque)) + np.outer(torque, step.Gamma))
 
 
 def simulate_log(model: Model, t, inputs: dict, steps: dict, input_noise: dict | None = None,

@@ -1,11 +1,15 @@
 """Simulation of the paper's observer study (Section III-C, Figs. 9 and 10).
 
-The plant is integrated numerically with scipy's ``solve_ivp`` (DOP853, tight
-tolerances) one sample interval at a time (:mod:`rfsea_gen.plant`), so the
-torque is exactly a zero-order hold (it is a digital command) while the
-external force varies continuously. The encoders are quantised; the observers
-run on the quantised samples only. The plant may be a different topology from
-the observers' model (two-mass observers on the unlumped plant reproduce
+The plant is sampled exactly (:func:`~rfsea_gen.plant.sample_states`): the
+torque is a zero-order hold (it is a digital command) and the external force
+is taken as a local cubic on a grid ``substeps`` times finer than the sample
+time, through the matrix exponential, so a linear plant's samples agree with
+a tight ``solve_ivp`` integration to about 1e-14 for the paper's cases. ``integrator="ivp"`` integrates the plant with ``solve_ivp``
+(DOP853, tight tolerances) one sample interval at a time instead, the
+reference the tests compare against. The encoders are quantised; the
+observers run on the quantised samples only, as linear recursions
+(:mod:`rfsea_gen.lti`). The plant may be a different topology from the
+observers' model (two-mass observers on the unlumped plant reproduce
 Fig. 9).
 
 Inputs, for any topology: a case's force drives the FIRST estimated input of
@@ -15,6 +19,10 @@ torque). The observers are told the same torque on their model's first
 known input, and the estimates reported (an
 :class:`~rfsea_gen.estimates.Estimates`) are those of the first estimated
 input of the observers' model.
+
+:func:`simulate_batch` runs one case on many plants at once (a Monte Carlo
+study's draws): the plants must share the observers' measured coordinates;
+their recursions run as one batch.
 """
 
 from __future__ import annotations
@@ -23,14 +31,20 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .errors import DesignError
 from .estimates import Estimates, error_statistics, estimates_figure
 from .model import Model
 from .observers import Designs
-from .plant import SampledPlant, plant_io, sensor_steps
+from .lti import recurse
+from .plant import SampledPlant, plant_discretisation, plant_io, sample_states, sensor_steps
 from .plant import quantise as quantised
 from .progress import chunked
 
-__all__ = ["CASES", "Case", "SimulationResult", "simulate", "run_observers", "figure"]
+__all__ = ["CASES", "Case", "SimulationResult", "INTEGRATORS", "simulate", "simulate_batch",
+           "run_observers", "figure"]
+
+#: The plant integrators of an open-loop run.
+INTEGRATORS = ("exact", "ivp")
 
 
 @dataclass(frozen=True)
@@ -89,23 +103,53 @@ class SimulationResult:
     force_unit: str = ""       # its unit, as the topology writes it
 
 
-def _plant_samples(plant: SampledPlant, case: Case, T: float, n_samples: int, progress=None):
+def _torque(plant: SampledPlant, case: Case, T: float, n_samples: int) -> np.ndarray:
+    """The torque held over each sample: the case's, or zero without a known input."""
+    if not plant.model.inputs:
+        return np.zeros(n_samples)
+    return case.torque(np.arange(n_samples) * T) * np.ones(n_samples)
+
+
+def _plant_samples(plant: SampledPlant, case: Case, T: float, n_samples: int,
+                   integrator: str = "exact", substeps: int = 10, progress=None):
     """The plant's states at the sample instants, and the torque applied.
 
     The torque drives the first known input, held per sample (zero without a
     known input); the force drives the first estimated input. ``progress`` is
-    called after each chunk of samples (:func:`rfsea_gen.progress.chunked`).
+    called after each chunk of samples (:func:`rfsea_gen.progress.chunked`);
+    the exact integrator reports once, when all are done.
     """
-    torque = case.torque(np.arange(n_samples) * T) * np.ones(n_samples)
-    if not plant.model.inputs:
-        torque = np.zeros(n_samples)
+    torque = _torque(plant, case, T, n_samples)
+    text = f"{case.name}: plant"
+    if integrator == "exact":
+        states = sample_states(plant, T, torque, case.force, substeps)
+        if progress is not None:
+            progress(n_samples, n_samples, text)
+        return states, torque
     x = np.zeros(len(plant.A))
     states = np.empty((n_samples, len(x)))
-    for chunk in chunked(n_samples, progress, f"{case.name}: plant"):
+    for chunk in chunked(n_samples, progress, text):
         for k in chunk:
             states[k] = x
             x = plant.advance(x, k * T, (k + 1) * T, torque[k], case.force)
     return states, torque
+
+
+def _known_inputs(designs: Designs, torque, measured: np.ndarray) -> np.ndarray:
+    """``torque`` as one column per known input of the observers' model, shaped as
+    ``measured`` without its last axis (see :func:`run_observers`)."""
+    n_u = designs.kalman.Bd.shape[1]
+    torque = np.asarray(torque, float)
+    samples = measured.shape[:-1]
+    if torque.shape == samples:
+        u = np.zeros(samples + (n_u,))
+        if n_u:
+            u[..., 0] = torque
+        return u
+    if torque.shape != samples + (n_u,):
+        raise ValueError(f"torque: expected {samples[-1]} samples of {n_u} known inputs, got "
+                         f"shape {torque.shape}")
+    return torque
 
 
 def run_observers(designs: Designs, torque: np.ndarray, measured: np.ndarray) -> Estimates:
@@ -115,57 +159,109 @@ def run_observers(designs: Designs, torque: np.ndarray, measured: np.ndarray) ->
     zero), or one column per known input of the observers' model. The static
     estimate is the EFO operator's ``s^0`` term (for the RFSEA the spring
     force ``K_s x_s``).
+
+    A batch of runs has a leading axis: ``measured`` of shape ``(D, N,
+    n_measured)`` and ``torque`` of shape ``(D, N)`` (or ``(D, N, n_known)``)
+    give estimates of shape ``(D, N)``.
+
+    Both observers are linear recursions once their inputs are known:
+    the KF's predicted state ``x[k+1] = Ad (I - M C) x[k] + Ad M y[k] + Bd u[k]``
+    with the estimate read from ``x[k|k] = (I - M C) x[k] + M y[k]``, and the
+    EFO's Q-filter states ``xi_j[k+1] = Af xi_j[k] + bf y_j[k]``.
     """
     kf, efo = designs.kalman, designs.efo
-    n_x = kf.Ad.shape[0]
-    n_e = len(designs.model.estimated)
-    n_u = kf.Bd.shape[1]
-    n_k = len(measured)
-    torque = np.asarray(torque, float)
-    if torque.ndim == 2:
-        if torque.shape != (n_k, n_u):
-            raise ValueError(f"torque: expected {n_k} samples of {n_u} known inputs, got "
-                             f"shape {torque.shape}")
-        u = torque
-    else:
-        u = np.zeros((n_k, n_u))
-        if n_u:
-            u[:, 0] = torque
-    x = np.zeros(n_x)
-    xi = np.zeros((measured.shape[1], efo.order))
-    out_kf = np.empty(n_k)
-    out_efo = np.empty(n_k)
-    for k in range(n_k):
-        y = measured[k]
-        x = x + kf.M @ (y - kf.C @ x)
-        out_kf[k] = x[n_x - n_e]
-        x = kf.Ad @ x + kf.Bd @ u[k]
-        out_efo[k] = np.einsum("jk,jk->", efo.G[0], xi) + efo.H[0] @ y
-        xi = xi @ efo.Af.T + np.outer(y, efo.bf)
+    measured = np.asarray(measured, float)
+    u = _known_inputs(designs, torque, measured)
+    n_x, n_e = kf.Ad.shape[0], len(designs.model.estimated)
+    est = n_x - n_e
+    I_MC = np.eye(n_x) - kf.M @ kf.C
+    x = recurse(kf.Ad @ I_MC, measured @ (kf.Ad @ kf.M).T + u @ kf.Bd.T)
+    out_kf = x @ I_MC[est] + measured @ kf.M[est]
+    n_y, order = measured.shape[-1], efo.order
+    xi = recurse(np.kron(np.eye(n_y), efo.Af),
+                 (measured[..., :, None] * efo.bf).reshape(measured.shape[:-1] + (n_y * order,)))
+    out_efo = xi @ efo.G[0].reshape(-1) + measured @ efo.H[0]
     return Estimates(static=measured @ efo.static_row, efo=out_efo, kf=out_kf)
 
 
 def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,
-             progress=None) -> SimulationResult:
+             progress=None, integrator: str = "exact", substeps: int = 10) -> SimulationResult:
     """Run one case: integrate the plant, sample and quantise, run the observers.
 
     The estimates are those of the first estimated input of the observers'
     model; the true force is the case's force on the plant's first estimated
     input. A plant without one of the observers' measured coordinates is
     refused (:func:`~rfsea_gen.plant.plant_io`) before anything is integrated.
+    ``integrator`` is ``"exact"`` (the default) or ``"ivp"`` (see the module
+    docstring); ``substeps`` is the exact integrator's force grid per sample.
     ``progress(done, total, text)``, if given, is called after each chunk of
     integrated samples (:mod:`rfsea_gen.progress`).
+
+    Raises
+    ------
+    DesignError
+        At the observers' topology, key ``integrator``: an unknown integrator;
+        see also :func:`~rfsea_gen.plant.plant_io`.
     """
+    _check_integrator(designs, integrator)
     sampled = plant_io(plant, designs.model)
     T = designs.kalman.sample_time
     n_samples = int(round(case.duration / T)) + 1
-    states, torque = _plant_samples(sampled, case, T, n_samples, progress)
+    states, torque = _plant_samples(sampled, case, T, n_samples, integrator, substeps, progress)
     measured = sampled.measure(states)
     if quantise:
         measured = quantised(measured, sensor_steps(designs))
+    return _result(designs, plant, case, T, torque, measured)
+
+
+def simulate_batch(designs: Designs, plants, case: Case, quantise: bool = True,
+                   substeps: int = 10) -> list[SimulationResult]:
+    """:func:`simulate` of one case on each of ``plants`` (exact integrator), as one batch.
+
+    The plants (models of one topology at different parameter values, say)
+    are sampled exactly, each with its own discretisation, and their
+    recursions and the observers' run as one batch
+    (:func:`~rfsea_gen.lti.recurse`); the results equal :func:`simulate`'s to
+    rounding.
+    """
+    sampled = [plant_io(p, designs.model) for p in plants]
+    if not sampled:
+        return []
+    T = designs.kalman.sample_time
+    n_samples = int(round(case.duration / T)) + 1
+    shapes = {len(sp.A) for sp in sampled}
+    if len(shapes) > 1:
+        return [simulate(designs, p, case, quantise, substeps=substeps) for p in plants]
+    steps = [plant_discretisation(sp, T, substeps, "cubic") for sp in sampled]
+    torque = np.stack([_torque(sp, case, T, n_samples) for sp in sampled])
+    windows = steps[0].windows(case.force, T, n_samples)
+    g = (np.einsum("kj,dnj->dkn", windows, np.stack([s.W for s in steps]))
+         + torque[..., None] * np.stack([s.Gamma for s in steps])[:, None, :])
+    Phi = np.stack([s.Phi for s in steps])
+    states = recurse(Phi, g)
+    C_y = np.stack([sp.C_y for sp in sampled])
+    measured = np.einsum("dkn,dyn->dky", states, C_y)
+    if quantise:
+        measured = quantised(measured, sensor_steps(designs))
+    batch = run_observers(designs, torque, measured)
+    return [_result(designs, p, case, T, torque[i], measured[i],
+                    batch.map(lambda e, i=i: e[i]))
+            for i, p in enumerate(plants)]
+
+
+def _check_integrator(designs: Designs, integrator: str) -> None:
+    if integrator not in INTEGRATORS:
+        raise DesignError(designs.model.path, "integrator", f"unknown integrator "
+                          f"{integrator!r} ({' or '.join(INTEGRATORS)})")
+
+
+def _result(designs, plant, case, T, torque, measured, estimates=None) -> SimulationResult:
+    """The observers' estimates of a sampled run and their errors, as a result."""
+    n_samples = len(measured)
     t = np.arange(n_samples) * T
-    estimates = run_observers(designs, torque, measured)
-    true_force = case.force(t)
+    if estimates is None:
+        estimates = run_observers(designs, torque, measured)
+    true_force = case.force(t) * np.ones(n_samples)
     errors = error_statistics(estimates, true_force, t >= case.settle)[0]
     return SimulationResult(case=replace(case, description=case.describe(plant)), t=t,
                             true_force=true_force, estimates=estimates, measurements=measured,

@@ -8,8 +8,8 @@ Plant and digital part
     quantised, and the controller and observers see only quantised samples
     (:mod:`rfsea_gen.plant`). The default integrator is exact for a linear
     plant (:func:`~rfsea_gen.plant.plant_discretisation`: zero-order hold for
-    the torque, the external force piecewise linear on a grid ``substeps``
-    times finer than the sample time); ``integrator="ivp"`` integrates the
+    the torque, the external force piecewise linear, or a local cubic, on a
+    grid ``substeps`` times finer than the sample time); ``integrator="ivp"`` integrates the
     plant with ``solve_ivp`` per sample instead. The controller and both
     observers run as one discrete system.
 
@@ -69,10 +69,14 @@ class Excitation:
 class SimulationOptions:
     """How an axis is simulated: the plant ``integrator`` (one of
     :data:`INTEGRATORS`), the force grid of the exact one (``substeps`` per
-    sample) and whether the encoders are quantised."""
+    sample) and how it holds the force between grid points (``force_hold``,
+    one of :data:`~rfsea_gen.plant.FORCE_HOLDS`: ``"linear"``, exact for the
+    piecewise-linear forces of CSV profiles and kinked profiles, or
+    ``"cubic"`` for smooth ones), and whether the encoders are quantised."""
 
     integrator: str = "exact"
     substeps: int = 10
+    force_hold: str = "linear"
     quantise: bool = True
 
 
@@ -186,10 +190,9 @@ def _run_exact(sp: SampledPlant, digital: StateSpaceBlock, exo, force, T, steps,
     (``progress`` and ``text`` as :func:`~rfsea_gen.progress.chunked` takes them)."""
     dA, dB, dC, dD = digital
     N, substeps = len(exo), options.substeps
-    Phi, Gam, W = plant_discretisation(sp, T, substeps)
-    fine = np.asarray(force(np.arange(N * substeps + 1) * (T / substeps)), float)
-    idx = np.arange(N)[:, None] * substeps + np.arange(substeps + 1)[None]
-    f = fine[idx] @ W.T                                  # (N, n_x): the force's share
+    step = plant_discretisation(sp, T, substeps, options.force_hold)
+    Phi, Gam = step.Phi, step.Gamma
+    f = step.drive(force, T, N)                          # (N, n_x): the force's share
     nx, nw = Phi.shape[0], dA.shape[0]
     Psi = np.zeros((nx + nw, nx + nw))
     Psi[:nx, :nx] = Phi

@@ -110,15 +110,19 @@ def test_step_form_serves_the_report(monkeypatch, capsys):
 # --------------------------------------------------------------------------- library calls
 
 
-def test_simulate_reports_chunks_and_gives_the_same_result(shipped_actuator):
+@pytest.mark.parametrize("integrator", ["exact", "ivp"])
+def test_simulate_reports_chunks_and_gives_the_same_result(shipped_actuator, integrator):
     act = shipped_actuator("rfsea")
     case = replace(CASES["paper-2"], duration=0.6, settle=0.1)
     rec = Recorder()
-    with_progress = simulate(act.observers, act.model, case, progress=rec)
+    with_progress = simulate(act.observers, act.model, case, progress=rec,
+                             integrator=integrator)
     n = len(with_progress.t)
-    assert [done for done, _, _ in rec.calls] == list(range(CHUNK, n, CHUNK)) + [n]
+    # the exact integrator samples the whole run at once: one report, at the end
+    chunks = list(range(CHUNK, n, CHUNK)) if integrator == "ivp" else []
+    assert [done for done, _, _ in rec.calls] == chunks + [n]
     assert all(total == n and text == "paper-2: plant" for _, total, text in rec.calls)
-    plain = simulate(act.observers, act.model, case)
+    plain = simulate(act.observers, act.model, case, integrator=integrator)
     np.testing.assert_array_equal(with_progress.measurements, plain.measurements)
     for key in ("static", "efo", "kf"):
         np.testing.assert_array_equal(getattr(with_progress.estimates, key),

@@ -36,7 +36,8 @@ def plant_columns(act, seconds=2.0, seed=0):
     designs, model = act.observers, act.model
     sampled = plant_io(model, model)
     ts = designs.kalman.sample_time
-    Phi, Gam, W = plant_discretisation(sampled, ts, SUBSTEPS)
+    step = plant_discretisation(sampled, ts, SUBSTEPS)
+    Phi, Gam = step.Phi, step.Gamma
     n = int(round(seconds / ts))
     force_amp, torque_amp, noise = SIGNALS[act.name]
 
@@ -44,13 +45,13 @@ def plant_columns(act, seconds=2.0, seed=0):
         return force_amp * (np.sin(2 * np.pi * t) + 0.3 * np.sin(2 * np.pi * 3.7 * t + 1))
 
     t = np.arange(n) * ts
-    fine = force(np.arange(n * SUBSTEPS + 1) * ts / SUBSTEPS)
+    drive = step.drive(force, ts, n)
     torque = torque_amp * np.sin(2 * np.pi * 8 * t)
     applied = torque + np.random.default_rng(seed).normal(0, noise, n)
     states, x = np.empty((n, len(Phi))), np.zeros(len(Phi))
     for k in range(n):
         states[k] = x
-        x = Phi @ x + Gam * applied[k] + W @ fine[k * SUBSTEPS:(k + 1) * SUBSTEPS + 1]
+        x = Phi @ x + Gam * applied[k] + drive[k]
     y = quantise(sampled.measure(states), sensor_steps(designs))
     columns = {name: torque if j == 0 else np.zeros(n) for j, name in enumerate(model.inputs)}
     columns.update({name: y[:, j] for j, name in enumerate(model.outputs)})

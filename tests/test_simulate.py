@@ -8,7 +8,10 @@ from rfsea_gen.errors import DesignError
 from rfsea_gen.estimates import Estimates
 from rfsea_gen.model import numeric_model
 from rfsea_gen.observers import design
-from rfsea_gen.simulate import CASES, Case, run_observers, simulate
+from rfsea_gen.plant import plant_io
+from rfsea_gen.simulate import CASES, Case, run_observers, simulate, simulate_batch
+
+from harness import SHIPPED
 
 from topologies import ONE_MASS, TWO_INPUTS, small
 
@@ -73,7 +76,7 @@ def test_plant_integration_matches_exact_discretisation(shipped_derivation):
     columns = [m.coordinates.index(y) for y in m.outputs]
     for j, c in enumerate(columns):
         scale = np.abs(exact[:, c]).max()
-        np.testing.assert_allclose(r.measurements[:, j], exact[:, c], rtol=0, atol=1e-8 * scale)
+        np.testing.assert_allclose(r.measurements[:, j], exact[:, c], rtol=0, atol=1e-12 * scale)
 
 
 # --------------------------------------------------------------------------- any topology
@@ -185,3 +188,78 @@ def test_units_come_from_the_topology(tmp_path):
     fig = sim_mod.figure({"paper-2": r})
     labels = [ax.get_ylabel() for ax in fig.axes]
     assert "tau_ext [N*m]" in labels and "estimation error [N*m]" in labels
+
+
+# --------------------------------------------------------------------------- exact sampling
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("case", list(CASES))
+def test_exact_sampling_matches_solve_ivp_on_the_shipped_topologies(shipped_actuator, name,
+                                                                     case):
+    act = shipped_actuator(name)
+    designs, plant = act.observers, act.model
+    sampled = plant_io(plant, designs.model)
+    T, n = designs.kalman.sample_time, 1501
+    runs = {integ: sim_mod._plant_samples(sampled, CASES[case], T, n, integ)[0]
+            for integ in ("exact", "ivp")}
+    scale = np.abs(runs["ivp"]).max(axis=0)
+    assert np.max(np.abs(runs["exact"] - runs["ivp"]) / scale) < 1e-12
+
+
+def reference_observers(designs, torque, measured):
+    """The observers one sample at a time, as the generated code runs them."""
+    kf, efo = designs.kalman, designs.efo
+    n_x, n_e = kf.Ad.shape[0], len(designs.model.estimated)
+    x = np.zeros(n_x)
+    xi = np.zeros((measured.shape[1], efo.order))
+    u = np.zeros((len(measured), kf.Bd.shape[1]))
+    if u.shape[1]:
+        u[:, 0] = torque
+    out_kf, out_efo = np.empty(len(measured)), np.empty(len(measured))
+    for k, y in enumerate(measured):
+        x = x + kf.M @ (y - kf.C @ x)
+        out_kf[k] = x[n_x - n_e]
+        x = kf.Ad @ x + kf.Bd @ u[k]
+        out_efo[k] = np.einsum("jk,jk->", efo.G[0], xi) + efo.H[0] @ y
+        xi = xi @ efo.Af.T + np.outer(y, efo.bf)
+    return out_kf, out_efo
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_observer_recursions_equal_the_sample_by_sample_filters(simulated, shipped_actuator,
+                                                                name):
+    r = simulated(name, "paper-2")
+    designs = shipped_actuator(name).observers
+    kf, efo = reference_observers(designs, CASES["paper-2"].torque(r.t), r.measurements)
+    for mine, ref in ((r.estimates.kf, kf), (r.estimates.efo, efo)):
+        np.testing.assert_allclose(mine, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+def test_a_batch_of_plants_equals_one_run_each(shipped_actuator):
+    act = shipped_actuator("rfsea")
+    designs = act.observers
+    plants = [act.model] + [at_values(act, M_l=22.0 * f).model for f in (0.8, 1.2)]
+    case = CASES["paper-2"]
+    batch = simulate_batch(designs, plants, case)
+    assert simulate_batch(designs, [], case) == []
+    for plant, b in zip(plants, batch):
+        one = simulate(designs, plant, case)
+        np.testing.assert_array_equal(b.measurements, one.measurements)
+        for key in ("static", "efo", "kf"):
+            np.testing.assert_allclose(getattr(b.estimates, key), getattr(one.estimates, key),
+                                       rtol=0, atol=1e-9)
+        assert b.rms.kf == pytest.approx(one.rms.kf, rel=1e-9)
+    assert batch[1].rms.kf != pytest.approx(batch[2].rms.kf, rel=1e-3)   # the plants differ
+
+
+def at_values(act, **values):
+    import rfsea_gen
+    return rfsea_gen.load(act.topology.path, **values)
+
+
+def test_unknown_open_loop_integrator_is_located(shipped_actuator):
+    act = shipped_actuator("rfsea")
+    with pytest.raises(DesignError, match="unknown integrator 'euler'") as err:
+        simulate(act.observers, act.model, CASES["paper-1"], integrator="euler")
+    assert err.value.key == "integrator"
