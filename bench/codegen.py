@@ -18,8 +18,13 @@
 3. Wall time of ``rfsea-gen generate --out <tmp> derive/*.toml`` (what
    ``make generate`` runs) as a subprocess, best of 3. Target: < 10 s.
 
+With ``--baseline DIR`` (a copy of an earlier ``generated/``), part 1 also
+builds the same harness on the baseline headers and reports our step time
+against theirs (best of the runs of each, the two builds run alternately):
+how much a template change costs the nominal step.
+
 It is a measurement, not a test: it prints a table and always exits 0.
-Usage: ``.venv/bin/python bench/codegen.py [--topology NAME ...] [--steps N]``.
+Usage: ``.venv/bin/python bench/codegen.py [--topology NAME ...] [--steps N] [--baseline DIR]``.
 """
 
 from __future__ import annotations
@@ -172,7 +177,21 @@ int main(void)
 """
 
 
-def bench_c(name, steps, workdir):
+def _build(compiler, src, include, binary, workdir):
+    cmd = [compiler, *FLAGS, "-I", str(include), "-I", str(workdir), str(src), "-o", str(binary),
+           "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode:
+        raise RuntimeError(proc.stderr)
+    return proc.stderr
+
+
+def _timings(binary):
+    return list(map(float, subprocess.run([str(binary)], capture_output=True, text=True,
+                                          check=True).stdout.split()))
+
+
+def bench_c(name, steps, workdir, baseline=None):
     from rfsea_gen.lagrange import derive
     from rfsea_gen.model import numeric_model
     from rfsea_gen.numeric import build_functions
@@ -196,19 +215,24 @@ def bench_c(name, steps, workdir):
     if compiler is None:
         return None
     binary = workdir / f"bench_{name}"
-    cmd = [compiler, *FLAGS, "-I", str(GENERATED / name), "-I", str(workdir), str(src),
-           "-o", str(binary), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode:
-        raise RuntimeError(proc.stderr)
-    ours_warnings = [ln for ln in proc.stderr.splitlines() if f"{name}_observer.h" in ln]
-    # the machine is shared: the fastest of several runs estimates each side's cost
-    runs = [list(map(float, subprocess.run([str(binary)], capture_output=True, text=True,
-                                           check=True).stdout.split())) for _ in range(3)]
+    stderr = _build(compiler, src, GENERATED / name, binary, workdir)
+    ours_warnings = [ln for ln in stderr.splitlines() if f"{name}_observer.h" in ln]
+    old_binary = None
+    if baseline is not None:
+        old_binary = workdir / f"bench_{name}_baseline"
+        _build(compiler, src, Path(baseline) / name, old_binary, workdir)
+    # the machine is shared: the fastest of several runs estimates each side's
+    # cost; the baseline build runs between ours, so both see the same load
+    runs, old_runs = [], []
+    for _ in range(3 if old_binary is None else 5):
+        runs.append(_timings(binary))
+        if old_binary is not None:
+            old_runs.append(_timings(old_binary))
     ours, theirs = min(r[0] for r in runs), min(r[1] for r in runs)
+    old = min(r[0] for r in old_runs) if old_runs else None
     s_ours, s_casadi = runs[0][2], runs[0][3]
     agree = abs(s_ours - s_casadi) / max(abs(s_casadi), 1e-300)
-    return ours, theirs, agree, len(ours_warnings), Path(compiler).name
+    return ours, theirs, agree, len(ours_warnings), Path(compiler).name, old
 
 
 # --------------------------------------------------------------------------- 2. Python
@@ -285,23 +309,28 @@ def main(argv=None):
     parser.add_argument("--topology", action="append",
                         help="topologies for the C and Python parts (default: all shipped)")
     parser.add_argument("--steps", type=int, default=10_000_000, help="C steps per timing")
+    parser.add_argument("--baseline", type=Path,
+                        help="an earlier generated/ to time the C step against")
     args = parser.parse_args(argv)
     names = args.topology or sorted(p.stem for p in (ROOT / "derive").glob("*.toml"))
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            r = bench_c(name, args.steps, Path(tmp))
+            r = bench_c(name, args.steps, Path(tmp), args.baseline)
             if r is None:
                 rows.append((f"C kf_step {name}", "no C compiler", "", "", "skipped"))
                 continue
-            ours, theirs, agree, warnings, cc = r
+            ours, theirs, agree, warnings, cc, old = r
             ratio = ours / theirs
             rows.append((f"C kf_step {name} ({cc} -O2)", f"{ours:.2f} ns/step",
                          f"CasADi {theirs:.2f} ns/step", f"ratio {ratio:.2f} (<= {C_TARGET})",
                          verdict(ratio <= C_TARGET)))
             rows.append((f"  check {name}", f"sum of estimates agree to {agree:.1e}",
                          f"header warnings: {warnings}", "", ""))
+            if old is not None:
+                rows.append((f"  baseline {name}", f"{old:.2f} ns/step",
+                             f"ours/baseline {ours / old:.3f}", "", ""))
     for name in names:
         batch, loop, lti, agree = bench_python(name)
         rows.append((f"Python estimate() {name}", f"{batch / 1e6:.1f} M samples/s",

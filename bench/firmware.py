@@ -5,9 +5,13 @@ object): Cortex-M4F code size (.text of each step function and in all, .rodata) 
 (the double build needs the soft-float helpers; only float is meant for an
 M4F), and host steps per second of the KF and EFO steps in both precisions.
 
-    .venv/bin/python bench/firmware.py
+    .venv/bin/python bench/firmware.py [--generated DIR]
+
+``--generated`` measures another copy of ``generated/`` (an earlier one, to
+compare a template change).
 """
 
+import argparse
 import shutil
 import subprocess
 import sys
@@ -51,13 +55,16 @@ def _signal_args(module, real):
     return [f"({real})(1e-6 * (double)(k % {97 + 10 * i}))" for i, _ in enumerate(names)]
 
 
+GENERATED = ROOT / "generated"
+
+
 def m4f_row(name, real, work):
     gcc = shutil.which("arm-none-eabi-gcc")
     src = work / f"fw_{real}.c"
     src.write_text(_wrappers(name, real))
     obj = work / f"fw_{real}.o"
     flags = [f for f in M4F if f != "-Werror" and f != "-Wdouble-promotion"]
-    subprocess.run([gcc, *flags, f"-I{ROOT / 'generated' / name}", "-c", str(src), "-o",
+    subprocess.run([gcc, *flags, f"-I{GENERATED / name}", "-c", str(src), "-o",
                     str(obj)], check=True, cwd=work)
     (work / "fw.su").write_text((work / f"fw_{real}.su").read_text())
     symbols = _symbols("arm-none-eabi-nm", obj)
@@ -76,15 +83,20 @@ def host_rate(name, real, work, module):
                                      efo_args="".join(", " + a for a in args[n_in:])))
     exe = work / f"host_{real}"
     subprocess.run(["cc", "-std=c99", "-O2", f"-D{name.upper()}_REAL={real}",
-                    f"-I{ROOT / 'generated' / name}", str(src), "-o", str(exe)], check=True)
+                    f"-I{GENERATED / name}", str(src), "-o", str(exe)], check=True)
     kf, efo = subprocess.run([str(exe)], capture_output=True, text=True,
                              check=True).stdout.split()
     return float(kf), float(efo)
 
 
 def main():
-    from conftest import generated_module
-    names = sorted(p.name for p in (ROOT / "generated").iterdir() if p.is_dir())
+    global GENERATED
+    from harness import generated_module
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--generated", type=Path, default=GENERATED,
+                        help="the generated/ directory to measure")
+    GENERATED = parser.parse_args().generated.resolve()
+    names = sorted(p.name for p in GENERATED.iterdir() if p.is_dir())
     have_arm = shutil.which("arm-none-eabi-gcc") is not None
     print("Cortex-M4F (-Os, fpv4-sp-d16 hard float) and host (cc -O2) figures per topology\n")
     print(f"{'header':24s} {'real':6s} {'kf_step':>14s} {'efo_step':>14s} {'ctl_step':>14s} {'.text':>7s} "

@@ -97,7 +97,7 @@ class TransferMatrix:
 
 @dataclass(frozen=True)
 class _ControlOutcome:
-    """The controller design, or why there is none."""
+    """A design that may be left out (the controller, the integer header), or why."""
 
     design: object
     note: str | None
@@ -151,10 +151,33 @@ class Actuator:
     def _control(self) -> "_ControlOutcome":
         from .control import design_controller
 
+        observers = self.observers   # their failures are the file's, never hidden here
         try:
-            return _ControlOutcome(design_controller(self.model, self.observers), None)
+            # a division by zero or an overflow (a plant with no stiffness at its
+            # values, say) means no controller, not a broken run
+            with np.errstate(divide="raise", over="raise", invalid="raise"):
+                return _ControlOutcome(design_controller(self.model, observers), None)
         except ControlError as err:  # the observers do not depend on a controller
             return _ControlOutcome(None, err.message)
+        except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as err:
+            return _ControlOutcome(None, f"the controller design fails numerically at "
+                                         f"the parameter values ({err})")
+
+    @functools.cached_property
+    def _integer(self) -> "_ControlOutcome":
+        from .errors import DesignError
+        from .fixed import fixed_context
+
+        observers = self.observers
+        try:
+            return _ControlOutcome(fixed_context(observers, self.derivation), None)
+        except DesignError as err:   # the float observers do not depend on it
+            return _ControlOutcome(None, err.message)
+
+    @property
+    def integer_note(self) -> str | None:
+        """Why there is no integer-only header (None when there is one)."""
+        return self._integer.note
 
     @property
     def controller(self):
@@ -247,7 +270,8 @@ class Actuator:
         """The template context: a plain, sorted dict of printed numbers and strings."""
         from .context import context
 
-        return context(self.observers, self.derivation, self.controller)
+        return context(self.observers, self.derivation, self.controller,
+                       integer=self._integer.design)
 
     def render(self) -> dict[str, str]:
         """Every generated file, rendered in memory: path relative to the output
@@ -257,8 +281,9 @@ class Actuator:
         return render(self.context())
 
     def write(self, out: str | Path = "generated") -> Generated:
-        """Write the generated files under ``out`` in one all-or-nothing step;
-        unchanged files are left alone."""
+        """Write the generated files under ``out``: each topology's directory
+        ``out/<name>/`` is replaced whole, in one atomic step (see
+        :func:`rfsea_gen.emit.write`); a directory already up to date is left alone."""
         from .emit import write
 
         rendered = self.render()

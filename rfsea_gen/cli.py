@@ -50,7 +50,16 @@ def _load(path, params=()):
 def _plot_path(path: str) -> str:
     if Path(path).suffix.lower() not in (".png", ".svg"):
         raise UsageError("--plot", path, "the file name must end in .png or .svg")
+    _check_output_file(path)
     return path
+
+
+def _check_output_file(path: str) -> None:
+    """Refuse, before any work, an output file that cannot be written (a directory,
+    device, FIFO or symbolic link, or one in a directory that cannot be written)."""
+    from .emit import check_output_directory
+
+    check_output_directory(Path(path).parent, [Path(path).name])
 
 
 def _save_plot(fig, path):
@@ -69,8 +78,27 @@ def _symbolic_rows(matrix) -> list | None:
 
 
 def _print_json(value) -> int:
-    print(json.dumps(value, indent=2))
+    """Print ``value`` as strict JSON: a number that is not finite (an RMS error
+    that overflowed) becomes null, and the key ``non_finite`` lists where, as
+    dotted paths, so the output stays readable by any JSON parser."""
+    found: list[str] = []
+    value = _finite_or_null(value, "", found)
+    if found and isinstance(value, dict):
+        value = {**value, "non_finite": found}
+    print(json.dumps(value, indent=2, allow_nan=False))
     return 0
+
+
+def _finite_or_null(value, where: str, found: list):
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v, f"{where}.{k}" if where else str(k), found)
+                for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_null(v, f"{where}[{i}]", found) for i, v in enumerate(value)]
+    if isinstance(value, float) and not math.isfinite(value):
+        found.append(where)
+        return None
+    return value
 
 
 def _need_matplotlib(args):
@@ -88,6 +116,7 @@ def _need_matplotlib(args):
 
 def cmd_ss(args) -> int:
     act = _load(args.topology, args.param)
+    _symbolic_note(args.topology, act)
     d, m = act.derivation, act.model
     if args.json:
         return _print_json({
@@ -138,6 +167,7 @@ def cmd_tf(args) -> int:
         print(r"G(s) = \frac{1}{\Delta(s)}" + sp.latex(d.numerators))
         print(r"\Delta(s) = " + sp.latex(d.denominator))
         return 0
+    _symbolic_note(args.topology, act)
     g = act.transfer_matrix()
     num, den = g.numerators, g.denominator
     poles = model_poles(m)
@@ -202,6 +232,12 @@ def cmd_check(args) -> int:
 # --------------------------------------------------------------------------- generate
 
 
+def _symbolic_note(path, act) -> None:
+    """Say on stderr when the derivation left the state space to numeric work."""
+    if act.derivation.symbolic_note:
+        print(f"rfsea-gen: note: {path}: {act.derivation.symbolic_note}", file=sys.stderr)
+
+
 def cmd_generate(args) -> int:
     from .actuator import render_all
     from .emit import stale, write
@@ -212,17 +248,22 @@ def cmd_generate(args) -> int:
     actuators = [_load(path, args.param) for path in paths]
     rendered = render_all(actuators)  # everything renders before anything is written
     for path, act in zip(paths, actuators):
+        _symbolic_note(path, act)
         if act.controller_note:
             print(f"rfsea-gen: note: {path}: observers only, no controller: "
                   f"{act.controller_note}", file=sys.stderr)
+        if act.integer_note:
+            print(f"rfsea-gen: note: {path}: no integer-only header: {act.integer_note}",
+                  file=sys.stderr)
     root = Path(args.out)
     if args.check:
         diffs = stale(rendered, root)
         for diff in diffs:
             sys.stdout.write(diff)
         if diffs:
-            print(f"rfsea-gen: {len(diffs)} generated file(s) are stale: run "
-                  f"`rfsea-gen generate {' '.join(paths)}`", file=sys.stderr)
+            print(f"rfsea-gen: {len(diffs)} generated file(s) are stale, missing or not "
+                  f"written by rfsea-gen: run `rfsea-gen generate {' '.join(paths)}`",
+                  file=sys.stderr)
             return 1
         print(f"{len(rendered)} generated files are up to date")
         return 0
@@ -378,6 +419,8 @@ def cmd_identify(args) -> int:
 
     if args.plot:
         _plot_path(args.plot)
+    if args.write:
+        _check_output_file(args.write)
     act = _load(args.topology, args.param)
     if args.log:
         from .logs import log_for
@@ -410,14 +453,14 @@ def cmd_identify(args) -> int:
 def cmd_replay(args) -> int:
     """The generated observers over a log; the JSON's error figures are null
     without --reference."""
-    from .emit import check_output_directory, write_text_atomic
+    from .emit import write_text_atomic
     from .logs import log_for
     from .replay import estimates_csv, figure, replay
 
     if args.plot:
         _plot_path(args.plot)
     if args.out:
-        check_output_directory(Path(args.out).parent, [Path(args.out).name])
+        _check_output_file(args.out)
     act = _load(args.topology, args.param)
     log = log_for(act, args.log)
     if args.reference is not None and args.reference not in log.columns:
@@ -737,8 +780,14 @@ def main(argv=None) -> int:
         return _fail(OutputError(where, "", f"cannot write: {err.strerror or err}"))
     except (np.linalg.LinAlgError, OverflowError, FloatingPointError, MemoryError) as err:
         # the last line of defence: extreme values the validation let through
-        return _fail(f"{getattr(args, 'topology', 'input')}: numerical failure "
+        return _fail(f"{_inputs_named(args)}: numerical failure "
                      f"({type(err).__name__}: {err}); check the magnitudes of the values")
+
+
+def _inputs_named(args) -> str:
+    """The topology file(s) of the command, for a message (``generate`` takes several)."""
+    topology = getattr(args, "topology", None) or "input"
+    return topology if isinstance(topology, str) else ", ".join(topology)
 
 
 def _fail(message) -> int:

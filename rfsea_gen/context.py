@@ -19,16 +19,30 @@ import numpy as np
 from . import __version__
 from .interop import document
 from .observers import Designs
-from .printing import add_trees, comment_text, linear_text, literal, matrix_literals, terms
+from .printing import (add_trees, comment_text, linear_text, literal, literal_single,
+                       matrix_literals, terms)
+from .topology import DEFAULT_LIMIT_COUNTS
 
-__all__ = ["context"]
+__all__ = ["context", "kalman_rest", "efo_rest", "state_bounds", "BOUND_MARGIN"]
+
+#: The state bounds of the generated filters are this many times the largest
+#: state that measurements within their sensor limits can drive them to.
+BOUND_MARGIN = 8.0
+#: Bounds are no larger than this, so the float build holds their squares (the
+#: generated code compares x * x with the square of the bound).
+_LARGEST_BOUND = 1e19
+#: Coefficients this far below the largest of their row (each measurement
+#: weighted by its sensor step) are the rounding noise of exact zeros.
+_NOISE = 1e-9
 
 
-def context(designs: Designs, derivation, controller=None) -> dict:
+def context(designs: Designs, derivation, controller=None, integer=None) -> dict:
     """The template context: everything the templates print, already printed.
 
     ``controller`` is the :class:`~rfsea_gen.control.ControllerDesign`, or
     None for a topology without one (the context then has no ``control``).
+    ``integer`` is the integer-only header's context
+    (:func:`rfsea_gen.fixed.fixed_context`), under ``q``; None leaves it out.
     The topology is ``derivation.topology``. The key ``interop`` holds the
     context JSON's document (:func:`rfsea_gen.interop.document`), the only
     part with numbers as numbers, for ``templates/context.json.j2`` alone.
@@ -41,6 +55,10 @@ def context(designs: Designs, derivation, controller=None) -> dict:
     estimate_index = list(range(n_x - n_e, n_x))
     units = {k: comment_text(v) for k, v in m.units.items()}
     state_units = [comment_text(u) for u in derivation.state_units]
+    steps, limits = _sensor_scales(designs)
+    rest, efo_r = kalman_rest(kf, steps), efo_rest(efo)
+    efo_static = _chop(np.einsum("kjn,n->kj", efo.G, efo_r) + efo.H, steps)
+    kf_bound, efo_bound = state_bounds(designs)
     ctx = {
         "generator": f"rfsea-gen {__version__}",
         "name": topology.name,
@@ -52,11 +70,13 @@ def context(designs: Designs, derivation, controller=None) -> dict:
         "linear": derivation.linear,
         "sample_time": literal(kf.sample_time),
         "sample_rate_hz": literal(1.0 / kf.sample_time),
+        "bound_margin": f"{BOUND_MARGIN:g}",
         "states": [{"name": s, "index": i, "unit": u}
                    for i, (s, u) in enumerate(zip(m.states, state_units))],
         "inputs": [{"name": u, "index": i, "unit": units[u]} for i, u in enumerate(m.inputs)],
         "outputs": [{"name": y, "index": j, "unit": units[y],
-                     "step": literal(designs.spec.sensor_steps[y])}
+                     "step": literal(designs.spec.sensor_steps[y]), "limit": _both(limits[j]),
+                     "overflow": _overflow_weight(limits[j])}
                     for j, y in enumerate(m.outputs)],
         "estimated": [{"name": e, "index": k, "state": estimate_index[k], "unit": units[e],
                        "random_walk": _predicts_itself(kf, estimate_index[k])}
@@ -77,6 +97,13 @@ def context(designs: Designs, derivation, controller=None) -> dict:
                       + terms(AM[i], "innovation") + terms(kf.Bd[i], "input", m.inputs)}
                      for i in range(n_x)],
             "spectral_radius": literal(float(np.max(np.abs(kf.poles)))),
+            # init_from: x[k|k-1] = REST y, the filter's fixed point for constant y, u = 0
+            "REST": matrix_literals(rest),
+            "rest": [{"index": i, "terms": terms(rest[i], "measured", m.outputs)}
+                     for i in range(n_x)],
+            "bound": [_both(b) for b in kf_bound],
+            "bound_square": [_both(b * b) for b in kf_bound],
+            "overflow": [_overflow_weight(b) for b in kf_bound],
         },
         "efo": {
             "order": efo.order,
@@ -93,12 +120,25 @@ def context(designs: Designs, derivation, controller=None) -> dict:
                  + terms([efo.H[k, j]], "measured", [y])} for j, y in enumerate(m.outputs)]}
                 for k in range(n_e)],
             "spectral_radius": literal(float(np.max(np.abs(efo.poles)))),
+            # init_from: each Q filter at rest for its constant signal y, and the
+            # estimate there (the static estimate)
+            "REST": [literal(v) for v in efo_r],
+            "rest": [{"index": i, "terms": terms([efo_r[i]], "measured", ["y"])}
+                     for i in range(efo.order)],
+            "rest_estimate": [{"index": k, "terms": terms(efo_static[k], "measured", m.outputs)}
+                              for k in range(n_e)],
+            "bound": [[_both(b) for b in row] for row in efo_bound],
+            "bound_square": [[_both(b * b) for b in row] for row in efo_bound],
+            "overflow": [[_overflow_weight(b) for b in row] for row in efo_bound],
+            "STATIC": matrix_literals(efo_static),
         },
     }
     add_trees(ctx["kf"])
     add_trees(ctx["efo"])
     if controller is not None:
         ctx["control"] = _control_context(designs, controller)
+    if integer is not None:
+        ctx["q"] = integer
     printed = _sorted(ctx)
     # what templates/context.json.j2 prints: the design as numbers, and this
     # context, as it is, under "context" (_sorted copies: nothing is shared)
@@ -115,6 +155,9 @@ def _control_context(designs: Designs, ctl) -> dict:
     hz = 1 / (2 * np.pi)
     iA, iB, iC, iD = ctl.impedance
     lA, lB, lC, lD = ctl.loop
+
+    imp_rest, loop_rest = _controller_rest(designs, ctl)
+    _, limits = _sensor_scales(designs)
 
     def loop_terms(Arow, Brow):
         return (terms(Arow, "loop") + terms(Brow[:1], "force_ref", ["F_r_"])
@@ -142,7 +185,137 @@ def _control_context(designs: Designs, ctl) -> dict:
         "IMP_A": matrix_literals(iA), "IMP_B": matrix_literals(iB), "IMP_C": matrix_literals(iC), "IMP_D": matrix_literals(iD),
         "LOOP_A": matrix_literals(lA), "LOOP_B": matrix_literals(lB), "LOOP_C": matrix_literals(lC),
         "LOOP_D": matrix_literals(lD),
+        # a force reference beyond the largest force the sensors can show cannot be tracked
+        "ref_limit": _both(min(float(np.abs(ctl.c_force) @ limits), _LARGEST_BOUND)),
+        # rest_from: zi = REST_IMP x_l and zc = REST_LOOP y
+        "REST_IMP": [literal(v) for v in imp_rest], "REST_LOOP": matrix_literals(loop_rest),
+        "rest_imp": [{"index": i, "terms": terms([v], "load", ["x_l_"])}
+                     for i, v in enumerate(imp_rest)],
+        "rest_loop": [{"index": i, "terms": terms(row, "measured", names)}
+                      for i, row in enumerate(loop_rest)],
     }
+
+
+def _controller_rest(designs: Designs, ctl):
+    """The controller's states at rest for constant measurements ``y``.
+
+    The differentiator rests at the load position (no derivative); the force
+    loop at its fixed point for a reference equal to the measured force
+    (no force error), least squares since the loop integrates (its rest is
+    then the one of least norm: the command restarts from the feedforward).
+    Returns ``(r, Z)`` with ``zi = r x_l`` and ``zc = Z y``.
+    """
+    iA, iB, _, _ = ctl.impedance
+    lA, lB, _, _ = ctl.loop
+    steps, _ = _sensor_scales(designs)
+    imp = _solve_refined(np.eye(iA.shape[0]) - iA, iB[:, :1])[:, 0]
+    held = np.vstack([np.atleast_2d(ctl.c_force), np.eye(len(steps))])  # [F_r; y] for y
+    loop = np.linalg.lstsq(np.eye(lA.shape[0]) - lA, lB @ held, rcond=None)[0]
+    # the loop's states are alike filter states: noise shows against its column too
+    loop = _chop(_chop(loop, steps).T, np.ones(loop.shape[0])).T
+    return _chop(imp[None, :], np.ones(imp.size))[0], loop
+
+
+def _both(value) -> dict:
+    """A constant printed for both C precisions (as ``terms`` prints coefficients)."""
+    return {"double": literal(value), "single": literal_single(value)}
+
+
+def _overflow_weight(bound) -> dict | None:
+    """The weight ``w`` with ``v * w`` overflowing exactly when |v| exceeds ``bound``
+    (to an ulp): the largest finite value of each precision over the bound.
+
+    The fast path of a generated step adds such products and tests the sum
+    once: finite only if every value is within its bound (NaN stays NaN). A
+    bound below 1 would need a weight beyond the largest value: None, and the
+    template tests that value on its own.
+    """
+    if bound < 1.0:
+        return None
+    return {"double": literal(np.finfo(np.float64).max / bound),
+            "single": literal_single(float(np.finfo(np.float32).max) / bound)}
+
+
+def _sensor_scales(designs: Designs):
+    """Each measured coordinate's sensor step and limit, as arrays in output order."""
+    spec, outputs = designs.spec, designs.model.outputs
+    steps = np.array([spec.sensor_steps[y] for y in outputs])
+    limits = np.array([spec.sensor_limits.get(y, DEFAULT_LIMIT_COUNTS * spec.sensor_steps[y])
+                       for y in outputs])
+    return steps, limits
+
+
+def _chop(matrix, scale):
+    """``matrix`` (rows of coefficients of inputs with the given scales) with the
+    rounding noise of exact zeros set to zero, row by row."""
+    matrix = np.atleast_2d(np.array(matrix, dtype=float))
+    weighted = np.abs(matrix) * np.asarray(scale, dtype=float)
+    largest = weighted.max(axis=1, keepdims=True)
+    matrix[weighted <= _NOISE * largest] = 0.0
+    return matrix
+
+
+def _solve_refined(A, B):
+    """``A^-1 B`` with one step of iterative refinement."""
+    X = np.linalg.solve(A, B)
+    return X + np.linalg.solve(A, B - A @ X)
+
+
+def kalman_rest(kf, steps) -> np.ndarray:
+    """``S`` with ``x[k|k-1] = S y`` the Kalman filter's fixed point for constant
+    measurements ``y`` and zero known input.
+
+    The recursion is ``x+ = Phi x + Ad M y`` with ``Phi = Ad (I - M C)``, stable
+    by design, so ``S = (I - Phi)^-1 Ad M`` exists and is unique, rigid-body
+    modes included (their position follows the measurement). Started there,
+    the filter gives no transient while ``y`` stays and ``u`` is zero.
+    """
+    n = kf.Ad.shape[0]
+    phi = kf.Ad @ (np.eye(n) - kf.M @ kf.C)
+    return _chop(_solve_refined(np.eye(n) - phi, kf.Ad @ kf.M), steps)
+
+
+def efo_rest(efo) -> np.ndarray:
+    """``r`` with ``xi = r y`` a Q filter's state at rest for a constant signal ``y``:
+    ``(I - Af)^-1 bf`` (Tustin keeps the DC gain, so the estimate there is the
+    static one)."""
+    order = efo.Af.shape[0]
+    r = _solve_refined(np.eye(order) - efo.Af, efo.bf[:, None])[:, 0]
+    return _chop(r[None, :], np.ones(order))[0]
+
+
+def _l1_gain(Phi, Gamma, limit=200_000):
+    """``sum_k |Phi^k Gamma|`` (elementwise), for a stable ``Phi``."""
+    term, total = np.array(Gamma, dtype=float), np.zeros(np.shape(Gamma))
+    for k in range(limit):
+        total += np.abs(term)
+        if k > 20 and np.abs(term).max() <= 1e-15 * total.max():
+            break
+        term = Phi @ term
+    return total
+
+
+def state_bounds(designs: Designs):
+    """``(kf, efo)``: the largest |state| the generated code accepts.
+
+    ``BOUND_MARGIN`` times the l1 gain from the measurements, each at its
+    sensor limit, to the state: the worst case that samples within their
+    limits can reach with zero known input (started at rest or from zero,
+    the state stays within twice it). A state beyond it, or not finite, is
+    a fault. ``kf`` per state of ``x[k|k-1]``; ``efo`` per measured signal
+    and Q-filter state.
+    """
+    kf, efo = designs.kalman, designs.efo
+    _, limits = _sensor_scales(designs)
+    n = kf.Ad.shape[0]
+    phi = kf.Ad @ (np.eye(n) - kf.M @ kf.C)
+    kf_bound = BOUND_MARGIN * _l1_gain(phi, kf.Ad @ kf.M) @ limits
+    efo_gain = _l1_gain(efo.Af, efo.bf[:, None])[:, 0]
+    efo_bound = BOUND_MARGIN * np.outer(limits, efo_gain)
+    # a state no measurement reaches (gain 0) is only required to be finite
+    efo_bound = np.where(efo_bound > 0, efo_bound, _LARGEST_BOUND)
+    kf_bound = np.where(kf_bound > 0, kf_bound, _LARGEST_BOUND)
+    return np.minimum(kf_bound, _LARGEST_BOUND), np.minimum(efo_bound, _LARGEST_BOUND)
 
 
 def _predicts_itself(kf, i) -> bool:

@@ -25,7 +25,7 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
-__all__ = ["Estimates", "rms", "error_statistics", "estimates_figure"]
+__all__ = ["Estimates", "COLOURS", "rms", "error_statistics", "estimates_figure"]
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ def error_statistics(estimates: Estimates, true_force: np.ndarray,
 
 
 #: Line colour of each estimate in a figure.
-_COLOURS = {"static": "tab:gray", "efo": "tab:blue", "kf": "tab:red"}
+COLOURS = {"static": "tab:gray", "efo": "tab:blue", "kf": "tab:red"}
 
 
 def estimates_figure(columns: dict, title: str = ""):
@@ -95,7 +95,7 @@ def estimates_figure(columns: dict, title: str = ""):
         unit = r.force_unit
         top.plot(r.t, r.true_force, "k", lw=2, label=f"true {r.force_name}")
         for name, est in r.estimates.items():
-            text, colour = Estimates.LABELS[name], _COLOURS[name]
+            text, colour = Estimates.LABELS[name], COLOURS[name]
             top.plot(r.t, est, color=colour, lw=1, label=text)
             bottom.plot(r.t, est - r.true_force, color=colour, lw=1,
                         label=f"{text}: RMS {getattr(r.rms, name):.2f} {unit}")

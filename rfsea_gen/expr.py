@@ -21,10 +21,12 @@ Every name must be declared in ``names`` or be one of :data:`FUNCTIONS`;
 """
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+import mpmath
 import sympy
 from sympy import S
 
@@ -58,6 +60,17 @@ _MAX_DECIMAL_EXPONENT = 99   # 1e99 is plenty for SI values; 1e999999 is an atta
 _NUMBER_BITS = 1 << 16       # total growth allowed in exact numbers, see _spend
 _ROOT_BITS = 256             # sympy factors numbers to take roots: keep them small
 _MAX_DIFF_ORDER = 4
+#: Largest |log10| of a constant an expression may hold.  Every value is
+#: evaluated in double precision in the end (floats reach about 1e308), and
+#: a constant beyond 1e300 or below 1e-300 leaves no room to multiply it by a
+#: parameter; sympy would also decide the signs of such constants by numerical
+#: evaluation, which for towers like exp(exp(exp(100))) never finishes.
+MAX_CONSTANT_DECADES = 300
+_EVAL_DIGITS = 15            # precision of the magnitude checks
+#: The most digits evalf may work with: sin(1e300) needs 300 digits for its
+#: argument reduction, a cancelling sum (sin(1)^2 + cos(1)^2 - 1) as many to
+#: be told from zero below 1e-300; a few milliseconds either way.
+_MAX_EVAL_DIGITS = 2 * MAX_CONSTANT_DECADES + 2 * _EVAL_DIGITS
 _UNDEFINED = (S.ComplexInfinity, S.NaN, S.Infinity, S.NegativeInfinity)
 
 
@@ -196,6 +209,8 @@ class _Parser:
                             f"at column {tok.col}")
         if tok.text == "sqrt":   # same value as sympy.sqrt, but with the power checks
             return self.power(args[0], S.Half, tok)
+        _check_constants(args[0], tok.col)   # a product of literals is not checked yet
+        _check_argument(tok.text, args[0], tok.col)
         return self.checked(FUNCTIONS[tok.text](args[0]), tok)
 
     def diff(self, tok: _Token) -> sympy.Expr:
@@ -230,6 +245,7 @@ class _Parser:
         if base == 0 and exponent < 0:
             raise ExprError(f"division by zero at column {tok.col}")
         self.spend(base, exponent, tok)
+        _check_constants(base, tok.col)
         return self.checked(base**exponent, tok)
 
     def spend(self, base, exponent, tok: _Token) -> None:
@@ -254,7 +270,91 @@ class _Parser:
     def checked(self, value, tok: _Token) -> sympy.Expr:
         if value in _UNDEFINED:   # e.g. log(0)
             raise ExprError(f"undefined value ({value}) at column {tok.col}")
+        _check_constants(value, tok.col)
         return value
+
+
+# -- bounded constants
+#
+# Constants are checked as they are built, innermost first, so a tower of
+# functions is stopped at the first level whose value is out of range and no
+# evaluation ever meets an unbounded argument.  The checks evaluate with
+# mpmath at a fixed precision through evalf; sympy's own comparisons would
+# raise the precision without bound.
+
+def _magnitude(value: sympy.Expr, col: int):
+    """``log10 |value|`` of a constant (None for zero), at bounded precision."""
+    if value.is_Rational:   # exact: no evaluation needed
+        return None if value == 0 else math.log10(abs(value.p)) - math.log10(value.q)
+    try:
+        number = value.evalf(_EVAL_DIGITS, maxn=_MAX_EVAL_DIGITS, strict=True)
+    except sympy.core.evalf.PrecisionExhausted:   # sin(1)^2 + cos(1)^2 - 1: zero, or nearly
+        raise ExprError(f"the constant {_short(value)} cannot be told from zero"
+                        f"{_at(col)}") from None
+    except (ValueError, OverflowError, TypeError):
+        number = None
+    if number is None or not number.is_number:
+        raise ExprError(f"cannot evaluate the constant {_short(value)}{_at(col)}")
+    real, imaginary = number.as_real_imag()
+    if imaginary != 0:   # log(-1): every quantity here is real
+        raise ExprError(f"the constant {_short(value)} is not real{_at(col)}")
+    if real == 0:
+        raise ExprError(f"the constant {_short(value)} cannot be told from zero{_at(col)}")
+    # in mpmath, not floats: 1e-400 must not underflow to zero here
+    return float(mpmath.log10(abs(mpmath.mpf(real))))
+
+
+def _check_constant(value: sympy.Expr, col: int) -> None:
+    decades = _magnitude(value, col)
+    if decades is not None and abs(decades) > MAX_CONSTANT_DECADES:
+        raise ExprError(f"constant {_short(value)} is out of range (its magnitude must be "
+                        f"between 1e-{MAX_CONSTANT_DECADES} and "
+                        f"1e{MAX_CONSTANT_DECADES}){_at(col)}")
+
+
+def _constant_parts(value: sympy.Expr):
+    """The largest constant subexpressions of ``value``: itself when it is constant,
+    else the constant factor or term of a product or sum and those of every argument."""
+    if not value.free_symbols:
+        return [value]
+    parts = []
+    if value.is_Mul or value.is_Add:
+        constant, _ = value.as_independent(*value.free_symbols, as_Add=value.is_Add)
+        if constant not in (S.Zero, S.One):
+            parts.append(constant)
+    for arg in value.args:
+        if arg.free_symbols:
+            parts.extend(_constant_parts(arg))
+    return parts
+
+
+def _check_constants(value: sympy.Expr, col: int) -> None:
+    for part in _constant_parts(value):
+        _check_constant(part, col)
+
+
+def _check_argument(name: str, argument: sympy.Expr, col: int) -> None:
+    """Refuse a function argument whose value would leave the range, before
+    sympy evaluates the function."""
+    if argument.free_symbols:
+        return
+    if name == "exp":   # exp(x) stays within 1e+-300 only for |x| below 300 ln 10
+        limit = MAX_CONSTANT_DECADES * 2.302585092994046
+        real = complex(argument.evalf(_EVAL_DIGITS)).real
+        if abs(real) > limit:
+            raise ExprError(f"exp({_short(argument)}) is out of range (the argument must "
+                            f"be between -{limit:.0f} and {limit:.0f}) at column {col}")
+
+
+def _at(col: int | None) -> str:
+    return "" if col is None else f" at column {col}"
+
+
+def _short(value: sympy.Expr, width: int = 40) -> str:
+    text = str(value)
+    if value.is_Rational and len(text) > width:   # 1/1000...000 as 1.000e-396
+        text = str(sympy.Float(value, 4))
+    return text if len(text) <= width else text[:width - 3] + "..."
 
 
 def parse(text: str, names: Mapping[str, sympy.Expr], *,
@@ -301,4 +401,5 @@ def parse(text: str, names: Mapping[str, sympy.Expr], *,
     tok = parser.peek()
     if tok.kind != "end":
         raise ExprError(f"unexpected {tok.describe()} at column {tok.col}")
+    _check_constants(value, None)   # products and sums of checked constants may still grow
     return value

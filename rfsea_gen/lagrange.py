@@ -16,11 +16,23 @@ Symbolic work stays polynomial: the inverse of the mass matrix is formed
 as adjugate over determinant only for small models (or diagonal ones);
 larger models keep the symbolic second-order form and leave the state
 space to numeric elimination in :mod:`rfsea_gen.model`.
+
+"Small" is measured, not only counted in coordinates: a file of a few
+kilobytes can hold a fully coupled model whose determinant expands to tens
+of thousands of terms (and whose adjugate over it takes minutes to cancel).
+Before any determinant is formed, the number of terms it can expand to is
+bounded by the permanent of the matrix of entry term counts (every product
+of a permutation expands to at most the product of its entries' term
+counts); beyond :data:`SYMBOLIC_BUDGET` the derivation keeps the
+second-order form, says so in ``Derivation.symbolic_note``, and everything
+downstream (state space, observers, transfer matrix) is computed
+numerically.
 """
 
 from __future__ import annotations
 
 import functools
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,11 +43,17 @@ from .errors import TopologyError
 from .topology import LAPLACE, Topology, time_derivative
 
 __all__ = ["Derivation", "derive", "kinematic_substitution",
-           "augmented_state_space", "SYMBOLIC_LIMIT"]
+           "augmented_state_space", "expansion_bound", "SYMBOLIC_LIMIT", "SYMBOLIC_BUDGET"]
 
 #: Largest number of independent coordinates for which the symbolic state
 #: space and transfer matrix are formed with a dense adjugate.
 SYMBOLIC_LIMIT = 4
+#: Largest number of terms a symbolic determinant may expand to (the bound of
+#: :func:`expansion_bound`). The shipped examples need under 30; a fully
+#: coupled two-coordinate model with five-term entries 450, and derives in a
+#: few seconds; with seven-term entries it needs 882 and takes four times as
+#: long, and three coupled coordinates with two-term entries need 1296.
+SYMBOLIC_BUDGET = 500
 
 
 @dataclass(frozen=True)
@@ -68,6 +86,10 @@ class Derivation:
     numerators, denominator : sympy.Matrix, sympy.Expr, or None
         Transfer matrix from all inputs to all coordinates:
         ``numerators / denominator``, a polynomial in ``s`` each.
+    symbolic_note : str or None
+        Why ``A``, ``B`` and the transfer matrix were not formed
+        symbolically (None when they were, or when only the size limit
+        stopped them).
     """
 
     topology: Topology
@@ -94,6 +116,7 @@ class Derivation:
     numerators: sp.Matrix | None
     denominator: sp.Expr | None
     state_units: tuple = ()
+    symbolic_note: str | None = None
 
     @property
     def coordinates(self) -> tuple:
@@ -179,6 +202,7 @@ def derive(topology: Topology) -> Derivation:
                             f"(the resting generalised forces are {list(offset)}); write the "
                             "energies about the equilibrium")
     _check_mass(top, mass)
+    note = _symbolic_note(mass, damping, stiffness)
     for j, i in enumerate(top.inputs):
         if all(f == 0 for f in forcing[:, j]):
             raise TopologyError(top.path, f"inputs.{i.name}.acts_on", f"input {i.name} enters "
@@ -186,15 +210,16 @@ def derive(topology: Topology) -> Derivation:
 
     known = [i for i in top.inputs if not i.estimated]
     estimated = [i for i in top.inputs if i.estimated]
-    A, B = _state_space(mass, damping, stiffness, forcing, top.inputs)
+    A, B = (None, None) if note else _state_space(mass, damping, stiffness, forcing,
+                                                   top.inputs)
     measured_rows = [top.coordinates.index(top.coordinate(n)) for n in top.measured]
     n = len(independent)
     C = sp.zeros(len(measured_rows), 2 * n + len(estimated))
     for r, row in enumerate(measured_rows):
         C[r, :n] = embedding[row, :].xreplace(at_rest)
     D = sp.zeros(len(measured_rows), len(known))
-    numerators, denominator = _transfer_matrix(mass, damping, stiffness, forcing,
-                                               embedding.xreplace(at_rest))
+    numerators, denominator = (None, None) if note else _transfer_matrix(
+        mass, damping, stiffness, forcing, embedding.xreplace(at_rest))
     states = (tuple(c.name for c in independent)
               + tuple(c.name + "_dot" for c in independent)
               + tuple(i.name for i in estimated))
@@ -208,7 +233,7 @@ def derive(topology: Topology) -> Derivation:
         linear=linear, states=states, inputs=tuple(i.name for i in known),
         estimated=tuple(i.name for i in estimated), outputs=tuple(top.measured),
         A=A, B=B, C=C, D=D, numerators=numerators, denominator=denominator,
-        state_units=state_units)
+        state_units=state_units, symbolic_note=note)
     _check_state_space_units(derivation)
     return derivation
 
@@ -269,8 +294,45 @@ def _solve_multipliers(top, substituted, lambdas):
     return {lam: sp.expand(v) for lam, v in zip(lambdas, values)}
 
 
+def expansion_bound(matrix: sp.Matrix) -> int:
+    """An upper bound on the number of terms of ``det(matrix)`` once expanded.
+
+    It is the permanent of the matrix of the entries' term counts (computed
+    by Ryser's formula, ``2^n n^2`` operations): each of the ``n!``
+    products of the determinant expands to at most the product of its
+    entries' term counts. Cheap for any size this tool accepts.
+    """
+    counts = [[len(sp.Add.make_args(e)) if e != 0 else 0 for e in matrix.row(i)]
+              for i in range(matrix.rows)]
+    n, total = len(counts), 0
+    for size in range(1, n + 1):
+        for columns in itertools.combinations(range(n), size):
+            product = 1
+            for row in counts:
+                product *= sum(row[c] for c in columns)
+            total += (-1) ** size * product
+    return (-1) ** n * total
+
+
+def _symbolic_note(mass, damping, stiffness) -> str | None:
+    """Why the state space and the transfer matrix are left to numeric work, or None."""
+    n = mass.shape[0]
+    if n > SYMBOLIC_LIMIT:
+        return None   # the size limit decides alone (see _inverse_times, _transfer_matrix)
+    s = LAPLACE
+    # the transfer matrix's determinant is the larger of the two (A needs det(M))
+    bound = expansion_bound((mass * s**2 + damping * s + stiffness).applyfunc(sp.expand))
+    if bound <= SYMBOLIC_BUDGET:
+        return None
+    return (f"the symbolic state space and transfer matrix are not formed: the "
+            f"determinant of the {n}x{n} model could expand to {bound} terms (budget "
+            f"{SYMBOLIC_BUDGET}); they are computed numerically from the mass, damping "
+            f"and stiffness matrices")
+
+
 def _check_mass(top, mass):
-    det = mass.det(method="berkowitz") if mass.shape[0] <= SYMBOLIC_LIMIT else None
+    small = mass.shape[0] <= SYMBOLIC_LIMIT and expansion_bound(mass) <= SYMBOLIC_BUDGET
+    det = mass.det(method="berkowitz") if small else None
     if det is not None and sp.expand(det) == 0:
         raise TopologyError(top.path, "energy.kinetic", "the mass matrix of the independent "
                             "coordinates is singular for every parameter value")

@@ -24,14 +24,13 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .errors import DataError
+from .files import read_bytes_limited
 from .units import UnitError, format_dim, parse_unit
 
 __all__ = ["Log", "MAX_LOG_BYTES", "SAMPLE_TIME_TOLERANCE", "parse_log", "read_log", "log_for",
@@ -129,21 +128,7 @@ def read_data_text(path, limit: int) -> str:
         At key ``file``, saying why.
     """
     path = Path(path)
-    try:
-        info = path.stat()
-        if not stat.S_ISREG(info.st_mode):
-            raise DataError(path, "file", "not a regular file")
-        if info.st_size > limit:
-            raise DataError(path, "file", f"larger than {limit} bytes")
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with os.fdopen(fd, "rb") as f:
-            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):  # replaced since stat()
-                raise DataError(path, "file", "not a regular file")
-            data = f.read(limit + 1)
-    except OSError as err:
-        raise DataError(path, "file", f"cannot read: {err.strerror}") from None
-    if len(data) > limit:
-        raise DataError(path, "file", f"larger than {limit} bytes")
+    data = read_bytes_limited(path, limit, "file", DataError)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError:

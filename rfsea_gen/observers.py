@@ -191,28 +191,49 @@ def tustin(A, B, C, D, T):
 # --------------------------------------------------------------------------- Kalman filter
 
 
+#: Largest magnitude of a covariance entry (process intensity or measurement
+#: variance, in the states' units). The Riccati solver forms products of
+#: covariances, so entries beyond 1e100 overflow double precision, or lose
+#: every digit of the smaller ones; no sensor or disturbance is that noisy.
+MAX_COVARIANCE = 1e100
+
+
+def _bounded(X, key, fail):
+    """``X``, refused when an entry overflowed or exceeds :data:`MAX_COVARIANCE`."""
+    largest = float(np.max(np.abs(X), initial=0.0))
+    if not np.all(np.isfinite(X)) or largest > MAX_COVARIANCE:
+        fail(key, f"the noise covariance it makes is too large ({largest:.3g}, limit "
+                  f"{MAX_COVARIANCE:g} in the states' units): give a realistic intensity")
+    return X
+
+
 def _covariances(model: Model, spec: ObserverSpec, fail):
     n_x = model.A.shape[0]
-    if spec.process is not None:
-        W = np.array(spec.process)
-        if W.shape != (n_x, n_x):
-            fail("observer.noise.process", f"must be {n_x}x{n_x} (the states "
-                                           f"{', '.join(model.states)})")
-    else:
-        W = np.zeros((n_x, n_x))
-        n_e = len(model.estimated)
-        for k, name in enumerate(model.estimated):
-            W[n_x - n_e + k, n_x - n_e + k] = spec.random_walk[name]
-        for j, name in enumerate(model.inputs):
-            q = spec.input_noise.get(name, 0.0)
-            W += q * np.outer(model.B[:, j], model.B[:, j])
-    if spec.measurement is not None:
-        R = np.array(spec.measurement)
-        if R.shape != (len(model.outputs),) * 2:
-            fail("observer.noise.measurement", f"must be {len(model.outputs)}x"
-                                               f"{len(model.outputs)} (the outputs)")
-    else:
-        R = np.diag([spec.sensor_steps[name] ** 2 / 12 for name in model.outputs])
+    with np.errstate(over="ignore", invalid="ignore"):   # refused by _bounded instead
+        if spec.process is not None:
+            W = np.array(spec.process)
+            if W.shape != (n_x, n_x):
+                fail("observer.noise.process", f"must be {n_x}x{n_x} (the states "
+                                               f"{', '.join(model.states)})")
+            _bounded(W, "observer.noise.process", fail)
+        else:
+            W = np.zeros((n_x, n_x))
+            n_e = len(model.estimated)
+            for k, name in enumerate(model.estimated):
+                W[n_x - n_e + k, n_x - n_e + k] = _bounded(
+                    np.array(spec.random_walk[name]), f"observer.noise.random_walk.{name}", fail)
+            for j, name in enumerate(model.inputs):
+                q = spec.input_noise.get(name, 0.0)
+                W += _bounded(q * np.outer(model.B[:, j], model.B[:, j]),
+                              f"observer.noise.input.{name}", fail)
+        if spec.measurement is not None:
+            R = np.array(spec.measurement)
+            if R.shape != (len(model.outputs),) * 2:
+                fail("observer.noise.measurement", f"must be {len(model.outputs)}x"
+                                                   f"{len(model.outputs)} (the outputs)")
+            _bounded(R, "observer.noise.measurement", fail)
+        else:
+            R = np.diag([spec.sensor_steps[name] ** 2 / 12 for name in model.outputs])
     _check_covariance(W, "observer.noise.process", "positive semidefinite", 0.0, fail)
     _check_covariance(R, "observer.noise.measurement", "positive definite", None, fail)
     return W, R
@@ -258,16 +279,45 @@ def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
     except (np.linalg.LinAlgError, ValueError) as err:
         fail("observer.noise", f"the Riccati equation has no stabilising solution ({err}); "
                                "every unstable or marginal mode needs process noise")
+    if not np.all(np.isfinite(P)):
+        fail("observer.noise", f"the Riccati solution is not finite: the {len(Ad)}-state model "
+                               f"is too ill-conditioned for the Riccati solve at {T:g} s "
+                               "with these covariances")
     P = (P + P.T) / 2
     M = P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
-    poles = np.linalg.eigvals(Ad @ (np.eye(len(Ad)) - M @ C))
+    closed = Ad @ (np.eye(len(Ad)) - M @ C)
+    poles = np.linalg.eigvals(closed)
     radius = float(np.max(np.abs(poles)))
-    if not np.all(np.isfinite(P)) or radius >= 1 - POLE_MARGIN:
-        fail("observer.noise", f"the Kalman filter's slowest pole has |z| = {radius:.9f}, not "
-                               f"inside 1 - {POLE_MARGIN:g}: the Riccati equation has no "
-                               "stabilising solution, or one too slow to trust; every marginal "
-                               "mode needs enough process noise")
+    if radius >= 1 - POLE_MARGIN:
+        fail("observer.noise", _slow_pole(Ad, closed, P, model.states, T))
     return KalmanDesign(T, Ad, Bd, C, Qd, R, P, M, poles, W=W)
+
+
+def _slow_pole(Ad, closed, P, states, T) -> str:
+    """Why the Kalman filter is too slow: which mode, how slow, and what would help."""
+    eig, vec = np.linalg.eig(closed)
+    k = int(np.argmax(np.abs(eig)))
+    z, v = eig[k], vec[:, k]
+    radius = abs(z)
+    hz = abs(np.angle(z)) / (2 * np.pi * T)
+    mode = f"a mode at {hz:.4g} Hz" if hz > 0 else "a non-oscillating mode"
+    # the states have different units: compare them in their own spreads
+    spread = np.sqrt(np.maximum(np.diag(P), 1e-300))
+    where = f"{mode}, mostly {states[int(np.argmax(np.abs(v) / spread))]}"
+    open_loop = np.linalg.eigvals(Ad)
+    own = abs(open_loop[int(np.argmin(np.abs(open_loop - z)))])
+    if radius >= 1:
+        why = ("it never forgets an error: the Riccati equation has no stabilising solution "
+               "for it")
+    elif 1 - radius < 2 * (1 - own):
+        why = (f"it forgets an error in about {-1 / np.log(radius):.3g} samples, barely "
+               "faster than the model's own decay: the process noise reaches it too weakly")
+    else:
+        why = (f"it forgets an error in about {-1 / np.log(radius):.3g} samples: the process "
+               "noise reaching it is too weak for a faster correction")
+    return (f"the Kalman filter's slowest pole has |z| = {radius:.9f} ({where}), not inside "
+            f"1 - {POLE_MARGIN:g}; {why}. Give that mode process noise (a random walk or "
+            "observer.noise.process) or more damping, or sample slower")
 
 
 # --------------------------------------------------------------------------- EFO

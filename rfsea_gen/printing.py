@@ -55,6 +55,8 @@ def comment_text(text: str) -> str:
     for bad, good in (("*/", "* /"), ("/*", "/ *"), ("\\", "/"), ('"' * 3, "'" * 3),
                       ("{", "("), ("}", ")")):
         text = text.replace(bad, good)
+    while "??" in text:   # a trigraph (??/ is a backslash) in a C comment: break it up
+        text = text.replace("??", "? ?")
     return text
 
 

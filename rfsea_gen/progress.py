@@ -80,6 +80,8 @@ class ProgressBar:
         else:
             self(self._steps, None if self._bar is None else self._bar.total, text)
         self._steps += 1
+        if self._bar is not None:   # steps are few and long: show each one as it starts
+            self._bar.refresh()
 
 
 def _is_terminal(stream) -> bool:

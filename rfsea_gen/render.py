@@ -30,7 +30,7 @@ import jinja2
 
 from .printing import linear_combination
 
-__all__ = ["TEMPLATES", "artefacts", "render"]
+__all__ = ["TEMPLATES", "artefacts", "render", "template_names"]
 
 #: The package whose resources are the templates (the repository's templates/).
 TEMPLATES = "rfsea_gen.templates"
@@ -52,17 +52,26 @@ _PREAMBLES = {
 }
 
 
-def artefacts(name: str, control: bool = True) -> list[tuple[str, str]]:
+def artefacts(name: str, control: bool = True, integer: bool = True) -> list[tuple[str, str]]:
     """``(template, output)`` pairs for one topology, outputs relative to ``generated/``.
 
-    The controller's pair is left out for a topology that has no controller.
+    The controller's pair is left out for a topology that has no controller,
+    the integer-only header's for one whose integer design is impossible.
     """
     pairs = [("observer.h.j2", f"{name}/{name}_observer.h"),
              ("observer.py.j2", f"{name}/{name}_observer.py")]
+    if integer:
+        pairs += [("observer_q.h.j2", f"{name}/{name}_observer_q.h")]
     if control:
         pairs += [("control.h.j2", f"{name}/{name}_control.h"),
                   ("control.py.j2", f"{name}/{name}_control.py")]
     return pairs + [("context.json.j2", f"{name}/{name}_context.json")]
+
+
+def template_names() -> list[str]:
+    """Every template of the package data (``*.j2``), sorted: those :func:`artefacts`
+    pairs with an output, and the ``_`` ones they import or include."""
+    return sorted(r.name for r in resources.files(TEMPLATES).iterdir() if r.name.endswith(".j2"))
 
 
 class _ResourceLoader(jinja2.BaseLoader):
@@ -117,7 +126,8 @@ def render(ctx: dict) -> dict[str, str]:
     """Output path (relative to ``generated/``) -> rendered text."""
     env = _environment()
     out = {}
-    for template, output in artefacts(ctx["name"], control="control" in ctx):
+    for template, output in artefacts(ctx["name"], control="control" in ctx,
+                                      integer="q" in ctx):
         try:  # a module, not a string: it also gives what the template sets (its title)
             module = env.get_template(template).make_module({"ctx": ctx})
         except Exception:

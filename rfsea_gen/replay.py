@@ -20,8 +20,10 @@ Every estimated input is replayed (the module keeps them all at no extra
 cost); :attr:`Replay.estimated` is the FIRST, as in :mod:`rfsea_gen.simulate`,
 and the error figures and the figure are of that one. A NaN in a measured
 coordinate skips the correction (the KF reports its prediction, the EFO holds
-its last estimate), a NaN in a known input is replaced by 0, exactly as in
-the generated code; :attr:`ObserverReplay.status`
+its last estimate), a NaN in a known input is replaced by 0, a sample beyond
+its sensor's limit is rejected, and a state driven out of its bounds (an
+absurd but finite input) restarts the filter at rest at the current samples,
+exactly as in the generated code; :attr:`ObserverReplay.status`
 holds the status bits each sample raised (the module's words are sticky,
 they are read and cleared per sample, which changes no estimate).
 
@@ -52,7 +54,7 @@ __all__ = ["ErrorFigures", "ObserverReplay", "Replay", "OBSERVERS", "observer_mo
 #: The replayed observers: name -> class of the generated module.
 OBSERVERS = {"kf": "KalmanFilter", "efo": "ExternalForceObserver"}
 #: The status bits of the generated module, by name.
-STATUS_BITS = ("STATUS_MEASUREMENT", "STATUS_INPUT")
+STATUS_BITS = ("STATUS_MEASUREMENT", "STATUS_INPUT", "STATUS_RANGE", "STATUS_STATE")
 
 
 @dataclass(frozen=True)

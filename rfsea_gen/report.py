@@ -20,7 +20,9 @@ identifiers.
 from __future__ import annotations
 
 import base64
+import functools
 import html
+import importlib
 import math
 import re
 from dataclasses import asdict, dataclass, field
@@ -351,8 +353,41 @@ def _latex(report: Report):
 
     def formula(f: Formula) -> str:
         text = r",\ ".join(" = ".join(map(tex, chain)) for chain in f.chains)
-        return text if f.tag is None else rf"{text} \quad ({tex(f.tag)})"
+        return _checked_tex(text if f.tag is None else rf"{text} \quad ({tex(f.tag)})")
     return formula
+
+
+@functools.cache
+def _sympy_tex_commands() -> frozenset:
+    """Every TeX command sympy prints for the formulas of a report: layout,
+    functions, and what it makes of identifiers (Greek letters, modifiers such
+    as ``xhat``); none of them can link, load, style or define anything."""
+    latex = importlib.import_module("sympy.printing.latex")
+    letters = set(latex.greek_letters_set) | set(latex.other_symbols)
+    names = letters | {n.capitalize() for n in letters} | {f"x{m}" for m in latex.modifier_dict}
+    names |= {"varepsilon", "vartheta", "varphi", "varrho", "varsigma", "varpi", "varkappa"}
+    from_names = {c for n in names for c in _TEX_COMMAND.findall(sp.latex(sp.Symbol(n)))
+                  if c.isalpha()}
+    layout = {"frac", "sqrt", "left", "right", "begin", "end", "cdot", "quad", "qquad",
+              "operatorname", "mathrm", "mathit", "mathbf", "infty", "exp", "log", "ln",
+              "langle", "rangle", "times", "dot", "ddot", "partial", "pi", "e", "lim"}
+    return frozenset(from_names | layout | set(latex.accepted_latex_functions))
+
+
+# a command's name, or the one character after a backslash (\\\\ ends a matrix row)
+_TEX_COMMAND = re.compile(r"\\([A-Za-z]+|.)", re.S)
+
+
+def _checked_tex(text: str) -> str:
+    """``text`` (sympy's LaTeX) when every command in it is one sympy prints for
+    formulas; a report's formulas are made of sympy objects and identifiers,
+    so anything else (``\\href``, ``\\url``, ``\\htmlClass`` ...) is a bug,
+    refused before a math renderer sees it."""
+    commands = {c for c in _TEX_COMMAND.findall(text) if c.isalpha()}
+    unexpected = commands - _sympy_tex_commands()
+    if unexpected:
+        raise ValueError(f"unexpected TeX command(s) {sorted(unexpected)} in a formula")
+    return text
 
 
 class _MathML(MathMLPresentationPrinter):
@@ -434,14 +469,25 @@ class _MathML(MathMLPresentationPrinter):
         return math.toxml().encode("ascii", "xmlcharrefreplace").decode("ascii")
 
 
-_MD_INLINE = re.compile(r"([\\`*\[\]<>|])")
+# escaped wherever they are: links, images, HTML, entities, code, emphasis, strikethrough,
+# math ($), a table cell's end
+_MD_INLINE = re.compile(r"([\\`*\[\]<>|$&~!])")
+# escaped where they would start something: emphasis by underscores (not inside a
+# name such as x_l), a URL scheme (http:, javascript:, mailto:), a www. autolink
+_MD_CONTEXT = re.compile(r"(?<![A-Za-z0-9])_|_(?![A-Za-z0-9])|(?<=[A-Za-z0-9.+-]):(?=\S)"
+                         r"|(?<=\bwww)\.", re.IGNORECASE)
 _MD_BLOCK_START = re.compile(r"[#>+=~_-]|\d+[.)]")
 
 
 def _md(text: str) -> str:
     """Text as inline Markdown that prints as itself, on one line: nothing in
-    it can open a link, an image, HTML, code or emphasis, or end a table cell."""
-    return _MD_INLINE.sub(r"\\\1", " ".join(str(text).split()))
+    it can open a link (nor an autolink), an image, HTML, an entity, code,
+    emphasis or math, or end a table cell."""
+    text = _MD_INLINE.sub(r"\\\1", " ".join(str(text).split()))
+    text = _MD_CONTEXT.sub(lambda m: "\\" + m.group(0), text)
+    # e-mail and @mention autolinks are found in the rendered text, where an escape
+    # is gone: an invisible word joiner after the @ keeps them from forming
+    return text.replace("@", "@\u2060")
 
 
 def _md_paragraph(text: str) -> str:

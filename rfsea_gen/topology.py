@@ -25,7 +25,8 @@ import sympy as sp
 from . import expr as _expr
 from . import units as _units
 from .errors import TopologyError
-from .reserved import C_KEYWORDS, GENERATED_NAMES
+from .files import read_bytes_limited
+from .reserved import PREFIXED_FAMILIES, prefixed_names, reserved_reason
 
 __all__ = [
     "Parameter",
@@ -44,6 +45,9 @@ __all__ = [
 LAPLACE = sp.Symbol("s")
 
 MAX_FILE_BYTES = 200_000
+#: Deepest nesting of arrays and tables: a topology needs five (the rows of
+#: observer.noise.process); the TOML reader recurses once per level.
+MAX_NESTING = 16
 #: Limits that keep the symbolic work of one file small: entries per table,
 #: and terms an expression may have once expanded.
 MAX_NAMES = 64
@@ -115,7 +119,11 @@ class Reference:
 class ObserverSpec:
     """Observer design settings (the file's ``[observer]`` section, with defaults).
 
-    ``sensor_steps`` maps each measured coordinate to its quantisation step;
+    ``sensor_steps`` maps each measured coordinate to its quantisation step
+    and ``sensor_limits`` to the largest magnitude its sensor can report (the
+    ``limit`` key, by default what a 32-bit signed count holds:
+    ``DEFAULT_LIMIT_COUNTS`` steps); the generated code rejects a sample
+    beyond it as a measurement fault;
     ``random_walk`` maps each estimated input to the intensity of the random
     walk that models it (unit^2/s); ``input_noise`` maps known inputs to the
     intensity of white noise on them (unit^2*s). ``process`` (continuous,
@@ -127,10 +135,16 @@ class ObserverSpec:
     q_order: int = 2
     q_cutoff_hz: float = 25.0
     sensor_steps: Mapping[str, float] = field(default_factory=dict)
+    sensor_limits: Mapping[str, float] = field(default_factory=dict)
     random_walk: Mapping[str, float] = field(default_factory=dict)
     input_noise: Mapping[str, float] = field(default_factory=dict)
     process: tuple | None = None
     measurement: tuple | None = None
+    #: ``[observer.fixed]``: full scales of the integer-only observers (see
+    #: :mod:`rfsea_gen.fixed`): known input -> largest |value|, and the largest
+    #: |estimate| (None: the defaults derived from the model)
+    fixed_inputs: Mapping[str, float] = field(default_factory=dict)
+    fixed_estimate: float | None = None
 
 
 @dataclass(frozen=True)
@@ -228,11 +242,8 @@ def load(path: str | Path) -> Topology:
         With a one-line message naming the file, the key and the problem.
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        raise TopologyError(path, "file", f"cannot read: {err.strerror}") from None
-    return loads(data, path)
+    # bounded: a FIFO, a device or a huge file is refused before it is read
+    return loads(read_bytes_limited(path, MAX_FILE_BYTES, "file", TopologyError), path)
 
 
 def loads(data: bytes | str, path: str | Path = "<string>") -> Topology:
@@ -247,8 +258,25 @@ def loads(data: bytes | str, path: str | Path = "<string>") -> Topology:
         raise TopologyError(path, "file", "not UTF-8 text") from None
     except tomllib.TOMLDecodeError as err:
         raise TopologyError(path, "toml", f"syntax error: {err}") from None
+    except RecursionError:   # tomllib recurses once per nested array or inline table
+        raise TopologyError(path, "toml", f"arrays or tables nested more than "
+                                          f"{MAX_NESTING} deep") from None
+    _check_nesting(path, raw)
     return dataclasses.replace(_build(path, raw, hashlib.sha256(data).hexdigest()),
                                source_text=data.decode("utf-8"))
+
+
+def _check_nesting(path, raw) -> None:
+    """Refuse arrays and tables nested deeper than any topology needs (the
+    readers below recurse through them)."""
+    level = [raw]
+    for _ in range(MAX_NESTING + 1):
+        level = [v for item in level
+                 for v in (item.values() if isinstance(item, dict) else item)
+                 if isinstance(v, (dict, list))]
+        if not level:
+            return
+    raise TopologyError(path, "toml", f"arrays or tables nested more than {MAX_NESTING} deep")
 
 
 def time_derivative(expression: sp.Expr, coordinates, order: int = 1) -> sp.Expr:
@@ -414,6 +442,11 @@ def text_problem(text: str) -> str | None:
     bad = next((t for t in _TEXT_FORBIDDEN if t in text), None)
     if bad:
         return f"text must not contain {bad!r} (it is printed into generated comments)"
+    # "??" starts a C trigraph ("??/" is a backslash); comments print each
+    # non-ASCII character as "?", so those count as question marks here
+    if "??" in "".join("?" if ord(c) > 127 else c for c in text):
+        return ("text must not contain '??' (a C trigraph in generated comments; "
+                "a non-ASCII character is printed there as '?')")
     return None
 
 
@@ -424,12 +457,56 @@ def identifier_problem(name: str) -> str | None:
                 "digits or underscores)")
     if len(name) > MAX_NAME_LENGTH:
         return f"name '{name}' is longer than {MAX_NAME_LENGTH} characters"
-    if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name in C_KEYWORDS:
-        return f"name '{name}' is a reserved word in Python or C"
-    if name in GENERATED_NAMES or name.startswith(RESERVED_PREFIXES) \
-            or name.endswith(RESERVED_SUFFIXES) or name.endswith("_"):
+    if "__" in name:
+        return f"name '{name}' contains '__' (C++ reserves such names)"
+    if keyword.iskeyword(name) or keyword.issoftkeyword(name):
+        return f"name '{name}' is reserved: a keyword of Python"
+    why = reserved_reason(name)
+    if why:
+        return f"name '{name}' is reserved: {why}"
+    # the generated code derives theta_m_dot and <NAME>_X_THETA_M_DOT from theta_m
+    suffix = next((s for s in RESERVED_SUFFIXES if name.lower().endswith(s)), None)
+    if suffix:
+        return (f"name '{name}' ends in '{suffix}' (in any case): rfsea-gen derives such "
+                "names from the coordinates")
+    if name.startswith(RESERVED_PREFIXES) or name.endswith("_"):
         return f"name '{name}' is reserved by rfsea-gen (generated code uses it)"
     return None
+
+
+def _generated_collisions(r, topology, parameters, coordinates, inputs):
+    """Refuse a declared name whose generated identifiers collide, ignoring case,
+    with another's: the topology's prefixed names (``<name>_real``, ``<NAME>_TS``),
+    the derived ``theta_m_dot`` and the macros upper-cased from the names
+    (``<NAME>_X_THETA_M_DOT``). Case is ignored because the macros upper-case
+    the names, and so that no two generated names differ only in case."""
+    # parameters become numbers; coordinates and inputs are states and samples,
+    # named in macros (the families are a superset: all of them, not just the states)
+    declared = ([("parameter", p.name, (p.name,), False) for p in parameters]
+                + [("coordinate", c.name, (c.name, c.name + "_dot", c.name + "_ddot"), True)
+                   for c in coordinates]
+                + [("input", u.name, (u.name,), True) for u in inputs])
+    claimed = {ident.upper(): (ident, f"the topology's name '{topology}'")
+               for ident in prefixed_names(topology)}
+    # first what the generator derives, then the names as declared: a clash is
+    # reported at the declared name that takes a generated identifier
+    for kind, name, forms, macros in declared:
+        derived = [*forms[1:], *(f"{topology.upper()}_{family}{form.upper()}"
+                                 for family in PREFIXED_FAMILIES if macros for form in forms)]
+        for ident in derived:
+            _claim(r, claimed, ident, f"{kind} '{name}'", f"{kind}s.{name}", name)
+    for kind, name, _, _ in declared:
+        _claim(r, claimed, name, f"{kind} '{name}'", f"{kind}s.{name}", name)
+
+
+def _claim(r, claimed, ident, origin, key, name):
+    """Record that ``origin`` generates ``ident``; fail at ``key`` if another did."""
+    other = claimed.setdefault(ident.upper(), (ident, origin))
+    if other[1] == origin:
+        return
+    what = f"name '{name}'" if ident == name else f"name '{name}' generates '{ident}', which"
+    case = "" if other[0] == ident else " (generated names are compared ignoring case)"
+    r.fail(key, f"{what} collides with '{other[0]}', generated from {other[1]}{case}")
 
 
 def expanded_terms(e: sp.Expr) -> int:
@@ -484,6 +561,7 @@ def _build(path, raw, sha256) -> Topology:
         dims.update({c.symbol: c.unit, c.velocity: c.unit * per_second,
                      c.acceleration: c.unit * per_second**2})
     inputs = _inputs(r, raw, taken, names, coordinates, dims)
+    _generated_collisions(r, name, parameters, coordinates, inputs)
     kinetic, potential, dissipation = _energies(r, raw, names, coordinates, dims)
     constraints = _constraints(r, raw, names, coordinates, dims)
     independent, measured = _model_section(r, raw, coordinates, constraints)
@@ -719,6 +797,8 @@ def _reference(r, raw, key, rname, kind, namespace, coordinates):
              "denominator": {"matrix", "rows"}, "transfer": set()}[kind]
     r.keys(raw, key, common | extra)
     erratum = r.string(raw, f"{key}.erratum", required=False, default=None)
+    if erratum is not None and text_problem(erratum):  # free text, like a description
+        r.fail(f"{key}.erratum", text_problem(erratum))
     options = {k: _dig(raw, f"{key}.{k}") for k in extra if _dig(raw, f"{key}.{k}") is not None}
     text = _dig(raw, f"{key}.printed")
     if kind == "transfer":
@@ -764,7 +844,7 @@ def _observer(r, raw, coordinates, inputs, measured):
     base = "observer"
     if not r.table(raw, base, required=False):
         return None  # the derivation needs none; observer design says so if asked
-    r.keys(raw, base, {"sample_time", "q_filter", "sensors", "noise"})
+    r.keys(raw, base, {"sample_time", "q_filter", "sensors", "noise", "fixed"})
     sample_time = r.number(raw, f"{base}.sample_time", required=False)
     sample_time = 1e-3 if sample_time is None else sample_time
     if sample_time <= 0:
@@ -786,7 +866,7 @@ def _observer(r, raw, coordinates, inputs, measured):
     if cutoff >= 0.5 / sample_time:
         r.fail(f"{base}.q_filter.cutoff_hz", f"{cutoff:g} Hz is not below the Nyquist "
                                              f"frequency {0.5 / sample_time:g} Hz")
-    steps = _sensors(r, raw, f"{base}.sensors", coordinates, measured)
+    steps, limits = _sensors(r, raw, f"{base}.sensors", coordinates, measured)
     if r.table(raw, f"{base}.noise", required=False):
         r.keys(raw, f"{base}.noise", {"random_walk", "input", "process", "measurement"})
     estimated = [u.name for u in inputs if u.estimated]
@@ -803,16 +883,40 @@ def _observer(r, raw, coordinates, inputs, measured):
                                            "(how fast it may change, unit^2/s) or an explicit "
                                            "process covariance")
     return ObserverSpec(sample_time=sample_time, q_order=order, q_cutoff_hz=cutoff,
-                        sensor_steps=steps, random_walk={k: v for k, v in walk.items()
+                        sensor_steps=steps, sensor_limits=limits, random_walk={k: v for k, v in walk.items()
                                                          if v is not None},
-                        input_noise=inputs_noise, process=process, measurement=measurement)
+                        input_noise=inputs_noise, process=process, measurement=measurement,
+                        **_fixed(r, raw, f"{base}.fixed", known))
+
+
+def _fixed(r, raw, key, known):
+    """``[observer.fixed]``: the integer observers' full scales, as ObserverSpec fields."""
+    if not r.table(raw, key, required=False):
+        return {}
+    r.keys(raw, key, {"inputs", "estimate"})
+    inputs = {}
+    for name in r.table(raw, f"{key}.inputs", required=False):
+        if name not in known:
+            r.fail(f"{key}.inputs.{name}", "is not a known input")
+        inputs[name] = _full_scale(r, raw, f"{key}.inputs.{name}")
+    estimate = None
+    if _dig(raw, f"{key}.estimate") is not None:
+        estimate = _full_scale(r, raw, f"{key}.estimate")
+    return {"fixed_inputs": inputs, "fixed_estimate": estimate}
+
+
+def _full_scale(r, raw, key):
+    value = r.number(raw, key)
+    if not 1e-12 <= value <= 1e12:
+        r.fail(key, f"a full scale must be between 1e-12 and 1e12 (got {value:g})")
+    return value
 
 
 def _sensors(r, raw, key, coordinates, measured):
-    """Quantisation step of each measured coordinate's sensor."""
+    """Quantisation step and limit of each measured coordinate's sensor: two dicts."""
     table = r.table(raw, key, required=False)
     names = {c.name for c in coordinates}
-    steps = {}
+    steps, limits = {}, {}
     for name, spec in table.items():
         where = f"{key}.{name}"
         if name not in names:
@@ -821,7 +925,7 @@ def _sensors(r, raw, key, coordinates, measured):
             r.fail(where, "is not a measured coordinate")
         if not isinstance(spec, dict):
             r.fail(where, "must be a table with step, or range with counts or bits")
-        r.keys(raw, where, {"step", "range", "counts", "bits", "description"})
+        r.keys(raw, where, {"step", "range", "counts", "bits", "limit", "description"})
         step = r.number(raw, f"{where}.step", required=False)
         if step is None:
             span = r.number(raw, f"{where}.range")
@@ -837,11 +941,32 @@ def _sensors(r, raw, key, coordinates, measured):
         if not 1e-15 <= step <= 1e6:
             r.fail(where, f"the quantisation step must be between 1e-15 and 1e6 (got {step:g})")
         steps[name] = step
+        limits[name] = _sensor_limit(r, raw, f"{where}.limit", step)
     for name in measured:
         if name not in steps:
             r.fail(f"{key}.{name}", "missing: every measured coordinate needs its sensor's "
                                     "resolution (step, or range with counts or bits)")
-    return steps
+    return steps, limits
+
+
+#: The default sensor limit, in quantisation steps: what a 32-bit signed count holds.
+DEFAULT_LIMIT_COUNTS = 2**31
+#: The largest limit accepted: the generated float code must hold it (and its bounds).
+_LARGEST_LIMIT = 1e30
+
+
+def _sensor_limit(r, raw, key, step):
+    """The largest |value| a sensor reports (its coordinate's unit): ``limit`` or the default."""
+    limit = r.number(raw, key, required=False)
+    if limit is None:
+        return DEFAULT_LIMIT_COUNTS * step
+    if limit <= 0:
+        r.fail(key, f"must be positive (got {limit:g})")
+    if limit < step:
+        r.fail(key, f"must be at least one quantisation step ({step:g}; got {limit:g})")
+    if limit > _LARGEST_LIMIT:
+        r.fail(key, f"must be at most {_LARGEST_LIMIT:g} (got {limit:g})")
+    return limit
 
 
 def _intensities(r, raw, key, allowed, what):

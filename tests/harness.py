@@ -24,9 +24,11 @@ a binary file and write rows of doubles.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import os
 import shutil
+import signal
 import subprocess
 from pathlib import Path
 
@@ -37,7 +39,7 @@ import sympy as sp
 __all__ = ["ROOT", "DERIVE", "GENERATED", "SHIPPED", "WARNINGS", "LANGUAGES", "SYNTHETIC_STEPS",
            "generated_module", "same", "tool", "compiler", "run", "Harness", "compile_harness",
            "run_binary", "read_rows", "write_rows", "relative_error", "python_run",
-           "case2_columns", "synthetic_columns"]
+           "case2_columns", "synthetic_columns", "integer_harness"]
 
 ROOT = Path(__file__).resolve().parent.parent
 DERIVE = ROOT / "derive"
@@ -353,3 +355,62 @@ def synthetic_columns(module, steps, n=SYNTHETIC_STEPS, seed=0, with_force=False
 def math_blocks(report):
     """How many formulas the report has."""
     return sum(kind == "math" for s in report.sections for kind, _ in s.blocks)
+
+
+@contextlib.contextmanager
+def time_limit(seconds):
+    """Fail (with TimeoutError) work that runs far beyond any real input: a hang
+    guard, not a timing assertion (SIGALRM, so the main thread only)."""
+    def fire(signum, frame):
+        raise TimeoutError(f"no answer within {seconds} s")
+    old = signal.signal(signal.SIGALRM, fire)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+# --------------------------------------------------------------------------- integer header
+
+
+def integer_harness(name, inputs, measured, n_states):
+    """C source driving ``<name>_observer_q.h``: ``prog in out mode`` reads rows
+    of int32 (inputs..., measured counts...), with mode ``init`` starts with
+    ``<name>_kfq_init_from`` at the first row's counts (``zero``: ``_kfq_init``),
+    steps every row and writes per row the estimate, the status and the state
+    (int32 each)."""
+    columns = list(inputs) + list(measured)
+    args = "".join(f", row[{i}]" for i in range(len(columns)))
+    counts = "".join(f", row[{len(inputs) + i}]" for i in range(len(measured)))
+    width = 2 + n_states
+    return f"""#include <stdio.h>
+#include <string.h>
+#include "{name}_observer_q.h"
+
+int main(int argc, char **argv)
+{{
+    FILE *in, *out;
+    int32_t row[{len(columns)}], res[{width}];
+    {name}_kfq_t kf;
+    int first = 1, i;
+    if (argc != 4) return 2;
+    in = fopen(argv[1], "rb");
+    out = fopen(argv[2], "wb");
+    if (!in || !out) return 3;
+    {name}_kfq_init(&kf);
+    while (fread(row, sizeof row[0], {len(columns)}, in) == {len(columns)}) {{
+        if (first && strcmp(argv[3], "init") == 0) {{
+            {name}_kfq_init_from(&kf{counts});
+        }}
+        first = 0;
+        res[0] = {name}_kfq_step(&kf{args});
+        res[1] = (int32_t)kf.status;
+        for (i = 0; i < {n_states}; i++) res[2 + i] = kf.x[i];
+        if (fwrite(res, sizeof res[0], {width}, out) != {width}) return 4;
+    }}
+    fclose(in);
+    return fclose(out) == 0 ? 0 : 5;
+}}
+"""

@@ -16,7 +16,13 @@ For every shipped topology (``derive/*.toml``) the shipped
   module's own matrices (see ``float_error_bound``);
 * a non-finite measurement sets the status flag, skips the correction and
   leaves the filters finite; ``init`` clears the status (C and Python);
-* two interleaved instances give bitwise the results of two separate runs.
+* two interleaved instances give bitwise the results of two separate runs;
+* adversarial sequences (huge, tiny and denormal values, samples at and beyond
+  their limits, sign alternating at the limit, NaN bursts, infinities, a huge
+  reference, corrupted states) through the compiled headers, float and double,
+  and the Python modules: finite outputs, exactly the expected status flags,
+  and the estimates back near the clean run RECOVERY_STEPS after the fault;
+* ``init_from`` starts at the filters' fixed point: no spurious force at boot.
 
 Relative errors are ``max|a - b| / max|b|`` over a whole run.
 
@@ -399,6 +405,10 @@ static size_t f_sizes[2] = {{ sizeof({p}_kf_t), sizeof({p}_efo_t) }};
 #define {p}_kf_t {p}_kf_t_d
 #define {p}_efo_t {p}_efo_t_d
 #define {p}_kf_init {p}_kf_init_d
+#define {p}_kf_init_from {p}_kf_init_from_d
+#define {p}_efo_init_from {p}_efo_init_from_d
+#define {p}_kf_step_fault_ {p}_kf_step_fault_d
+#define {p}_efo_step_fault_ {p}_efo_step_fault_d
 #define {p}_kf_update {p}_kf_update_d
 #define {p}_kf_predict {p}_kf_predict_d
 #define {p}_kf_step {p}_kf_step_d
@@ -485,3 +495,346 @@ def test_float_over_hours_stays_within_the_bound(topo):
     assert stats[-1, 1] <= 1.5 * stats[1, 1] + 1e-9, report
     np.testing.assert_allclose(rms[-1, [0, 2]], rms[1, [0, 2]], rtol=1e-6)  # double: periodic
     np.testing.assert_allclose(rms[-1, [1, 3]], rms[1, [1, 3]], rtol=1e-2)  # float: no drift
+
+
+# --------------------------------------------------------------------------- faults
+#
+# Adversarial sequences through the compiled headers (float and double) and the
+# Python modules: the KF (fused and split), the EFO and the controller on the
+# same rows. Each sequence is the paper's Case 2 with a window of bad values;
+# after it every output must be finite, the status words must carry exactly
+# the expected flags, and the estimates must be back near the clean run.
+
+FAULT_ROWS = 600             # Case 2 samples per sequence
+FAULT_AT, FAULT_LEN = 300, 20
+RECOVERY_STEPS = 200         # after the window, estimates within RECOVERY_TOL of the clean run
+RECOVERY_TOL = 0.5           # N (the clean estimates swing by about 50 N)
+
+# the largest and smallest values each precision holds
+EXTREMES = {"double": {"huge": np.finfo(np.float64).max, "tiny": 1e-300,
+                       "denormal": float(np.nextafter(0.0, 1.0))},
+            "float": {"huge": 3e38, "tiny": 1e-38, "denormal": 1e-45}}
+
+
+def _fault_harness(harness, ctl_module):
+    """Per row [inputs..., measured..., ref, poke]: init (init_from with the first
+    row when argv[3] is "from"), then fused KF, split KF, EFO and controller
+    steps; ``poke`` != 0 first overwrites one state of the fused KF, the EFO and
+    the controller with it (a corrupted state). Writes per row the four
+    outputs, the four status words and every state."""
+    p, P, ins, ys = harness.p, harness.P, harness.inputs, harness.measured
+    n_col = len(harness.columns) + 2
+    n_imp, n_loop = len(ctl_module.IMP_A), len(ctl_module.LOOP_A)
+    width = f"(8 + 2 * {P}_N_STATES + {len(ys)} * EFO_ORDER + {n_imp + n_loop})"
+    locals_ = "".join(f"        const {p}_real v_{n} = ({p}_real)row[{i}];\n"
+                      for i, n in enumerate(harness.columns))
+    args = lambda names: "".join(f", v_{n}" for n in names)  # noqa: E731
+    return f"""#include <stdio.h>
+#include <string.h>
+#include "{p}_observer.h"
+#include "{p}_control.h"
+#define N_COL {n_col}
+#define EFO_ORDER ((int)(sizeof(((({p}_efo_t *)0)->xi[0])) / sizeof({p}_real)))
+int main(int argc, char **argv)
+{{
+    FILE *in, *out;
+    double row[N_COL], res[{width}];
+    {p}_kf_t kf, split;
+    {p}_efo_t efo;
+    {p}_ctl_t ctl;
+    int first = 1;
+    if (argc != 4) return 2;
+    in = fopen(argv[1], "rb");
+    out = fopen(argv[2], "wb");
+    if (!in || !out) return 3;
+    {p}_kf_init(&kf);
+    {p}_kf_init(&split);
+    {p}_efo_init(&efo);
+    {p}_ctl_init(&ctl, {P}_CTL_IMPEDANCE, {P}_CTL_LOW_M_G, {P}_CTL_LOW_B_G, {P}_CTL_LOW_K_G);
+    while (fread(row, sizeof row[0], N_COL, in) == N_COL) {{
+{locals_}        const {p}_real ref = ({p}_real)row[N_COL - 2];
+        const {p}_real poke = ({p}_real)row[N_COL - 1];
+        int i, j, k = 8;
+        if (first && strcmp(argv[3], "from") == 0) {{
+            {p}_kf_init_from(&kf{args(ys)});
+            {p}_kf_init_from(&split{args(ys)});
+            {p}_efo_init_from(&efo{args(ys)});
+            {p}_ctl_rest_from(&ctl{args(ys)});
+        }}
+        first = 0;
+        if (poke != ({p}_real)0) {{
+            kf.x[0] = poke;
+            efo.xi[0][0] = poke;
+            ctl.zc[0] = poke;
+        }}
+        res[0] = (double){p}_kf_step(&kf{args(ins + ys)});
+        res[1] = (double){p}_kf_update(&split{args(ys)});
+        {p}_kf_predict(&split{args(ins)});
+        res[2] = (double){p}_efo_step(&efo{args(ys)});
+        res[3] = (double){p}_ctl_step(&ctl, ref{args(ys)});
+        res[4] = (double)kf.status;
+        res[5] = (double)split.status;
+        res[6] = (double)efo.status;
+        res[7] = (double)ctl.status;
+        for (i = 0; i < {P}_N_STATES; ++i) res[k++] = (double)kf.x[i];
+        for (i = 0; i < {P}_N_STATES; ++i) res[k++] = (double)split.x[i];
+        for (i = 0; i < {len(ys)}; ++i)
+            for (j = 0; j < EFO_ORDER; ++j) res[k++] = (double)efo.xi[i][j];
+        for (i = 0; i < {n_imp}; ++i) res[k++] = (double)ctl.zi[i];
+        for (i = 0; i < {n_loop}; ++i) res[k++] = (double)ctl.zc[i];
+        if (fwrite(res, sizeof res[0], (size_t)k, out) != (size_t)k) return 4;
+    }}
+    fclose(in);
+    return fclose(out) == 0 ? 0 : 5;
+}}
+"""
+
+
+def _python_faults(module, ctl_module, rows, start):
+    """The Python twins on the same rows as the fault harness; same columns out
+    (the states after each row)."""
+    n_in, n_y = len(module.INPUTS), len(module.MEASURED)
+    kf, split = module.KalmanFilter(), module.KalmanFilter()
+    efo = module.ExternalForceObserver()
+    ctl = ctl_module.Controller("impedance", *ctl_module.IMPEDANCES["low"])
+    if start == "from":
+        for filt in (kf, split, efo):
+            filt.init_from(*rows[0, n_in:n_in + n_y])
+        ctl.rest_from(*rows[0, n_in:n_in + n_y])
+    out = []
+    for row in rows.tolist():
+        u, y, ref, poke = row[:n_in], row[n_in:n_in + n_y], row[-2], row[-1]
+        if poke != 0:
+            kf.x[0] = efo.xi[0, 0] = ctl.zc[0] = poke
+        res = [kf.step(*u, *y), split.update(*y)]
+        split.predict(*u)
+        res += [efo.step(*y), ctl.step(ref, *y), kf.status, split.status, efo.status,
+                ctl.status]
+        out.append(np.concatenate([res, kf.x, split.x, efo.xi.ravel(), ctl.zi, ctl.zc]))
+    return np.array(out)
+
+
+def _sequence(topo, kind, real):
+    """(rows, expected flags (KF, split KF, EFO, controller), faulty columns)
+    for one adversarial sequence; the window is rows FAULT_AT.. FAULT_AT+FAULT_LEN."""
+    m = topo.module
+    n_in, n_y = len(m.INPUTS), len(m.MEASURED)
+    ext = EXTREMES[real]
+    rows = np.column_stack([topo.case2[:FAULT_ROWS], np.zeros(FAULT_ROWS), np.zeros(FAULT_ROWS)])
+    w = slice(FAULT_AT, FAULT_AT + FAULT_LEN)
+    y0, u0, ref, poke = n_in, 0, n_in + n_y, n_in + n_y + 1
+    M, I, R, S = m.STATUS_MEASUREMENT, m.STATUS_INPUT, m.STATUS_RANGE, m.STATUS_STATE
+    Ci, Cr, Cs = 1, 4, 8   # controller: invalid, range, state
+    alternate = np.where(np.arange(FAULT_LEN) % 2 == 0, 1.0, -1.0)[:, None]
+    if kind == "huge measurement":
+        rows[w, y0] = ext["huge"]
+        return rows, (R, R, R, Cr)
+    if kind == "huge negative measurement":
+        rows[w, n_in:n_in + n_y] = -ext["huge"]
+        return rows, (R, R, R, Cr)
+    if kind == "just beyond the limit":
+        rows[w, y0] = m.LIMITS[0] * (1 + 1e-6)
+        return rows, (R, R, R, Cr)
+    if kind == "alternating at the limit":   # accepted: within the limits is valid
+        rows[w, n_in:n_in + n_y] = alternate * m.LIMITS
+        return rows, (0, 0, 0, 0)
+    if kind in ("tiny", "denormal"):          # valid, if wrong, samples and inputs
+        rows[w, :n_in + n_y] = ext[kind]
+        return rows, (0, 0, 0, 0)
+    if kind == "huge input":                  # the prediction overflows or leaves its bounds
+        rows[w, u0] = ext["huge"]
+        return rows, (S, S, 0, 0)
+    if kind == "huge alternating input":
+        rows[w, u0] = alternate[:, 0] * ext["huge"]
+        return rows, (S, S, 0, 0)
+    if kind == "NaN burst":
+        rows[w, y0] = np.nan
+        rows[w, u0] = np.nan
+        return rows, (M | I, M | I, M, Ci)
+    if kind == "inf":
+        rows[w, y0 + n_y - 1] = np.inf
+        rows[w, u0] = -np.inf
+        rows[w, ref] = np.inf
+        return rows, (M | I, M | I, M, Ci)
+    if kind == "huge reference":
+        rows[w, ref] = ext["huge"]
+        return rows, (0, 0, 0, Cr)
+    if kind in ("corrupted state NaN", "corrupted state huge"):
+        rows[FAULT_AT, poke] = np.nan if kind.endswith("NaN") else ext["huge"]
+        return rows, (S, 0, S, Cs)
+    raise ValueError(kind)
+
+
+FAULT_KINDS = ["huge measurement", "huge negative measurement", "just beyond the limit",
+               "alternating at the limit", "tiny", "denormal", "huge input",
+               "huge alternating input", "NaN burst", "inf", "huge reference",
+               "corrupted state NaN", "corrupted state huge"]
+
+
+def _fault_run(topo, rows, real, start, tag):
+    ctl_module = generated_module(topo.name, "control")
+    key = ("faults", real)
+    if key not in topo._binaries:
+        topo._binaries[key] = compile_harness(_fault_harness(topo.harness, ctl_module),
+                                              topo.workdir, f"faults_{real}", topo.name,
+                                              real=real)
+    binary, stderr = topo._binaries[key]
+    assert stderr.strip() == "", stderr
+    out = topo.workdir / f"faults_{tag}.bin"
+    run_binary(binary, topo.file(f"faults_in_{tag}", rows), out, start)
+    width = 8 + 2 * len(topo.module.STATES) + topo.module.EFO_BOUND.size + len(
+        ctl_module.IMP_A) + len(ctl_module.LOOP_A)
+    # a state corrupted behind the module's back may warn on its way to the restart
+    corrupted = "ignore" if rows[:, -1].any() else "warn"
+    with np.errstate(over=corrupted, invalid=corrupted):
+        python = _python_faults(topo.module, ctl_module, rows, start)
+    return read_rows(out, width), python
+
+
+def _check_faults(c, expected, clean, what):
+    """Finite outputs and states, exactly the expected flags from the window on,
+    and the estimates back near the clean run RECOVERY_STEPS after it."""
+    assert np.isfinite(c).all(), f"{what}: non-finite output or state"
+    status = c[:, 4:8]
+    assert not status[:FAULT_AT].any(), f"{what}: flags before the fault"
+    for j, flag in enumerate(expected):
+        assert set(status[FAULT_AT:, j]) == {float(flag)}, (what, j, set(status[FAULT_AT:, j]))
+    after = FAULT_AT + FAULT_LEN + RECOVERY_STEPS
+    gap = np.abs(c[after:, :3] - clean[after:, :3]).max(axis=0)
+    assert (gap <= RECOVERY_TOL).all(), f"{what}: KF, split, EFO {gap} N off the clean run"
+
+
+def _python_clean(topo, ctl_module):
+    key = ("python faults", "clean")
+    if key not in topo._binaries:
+        rows = np.column_stack([topo.case2[:FAULT_ROWS], np.zeros((FAULT_ROWS, 2))])
+        topo._binaries[key] = _python_faults(topo.module, ctl_module, rows, "zero")
+    return topo._binaries[key]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("real", ["double", "float"])
+@pytest.mark.parametrize("kind", FAULT_KINDS)
+def test_adversarial_sequences(topo, kind, real):
+    rows, expected = _sequence(topo, kind, real)
+    clean_rows = np.column_stack([topo.case2[:FAULT_ROWS], np.zeros((FAULT_ROWS, 2))])
+    tag = f"{real}_{FAULT_KINDS.index(kind)}"
+    c, py = _fault_run(topo, rows, real, "zero", tag)
+    clean, _ = _fault_run(topo, clean_rows, real, "zero", f"{real}_clean")
+    _check_faults(c, expected, clean, f"{topo.name} C {real} {kind}")
+    if real == "double":
+        # the Python twin does the same, flag for flag and to rounding
+        py_clean = _python_clean(topo, generated_module(topo.name, "control"))
+        _check_faults(py, expected, py_clean, f"{topo.name} Python {kind}")
+        assert relative_error(py[:, :4], c[:, :4]) <= 1e-9
+
+
+@pytest.mark.parametrize("kind", FAULT_KINDS)
+def test_adversarial_sequences_python(topo, kind):
+    """The Python modules alone (quick): finite, flagged, recovered."""
+    rows, expected = _sequence(topo, kind, "double")
+    ctl_module = generated_module(topo.name, "control")
+    clean = _python_clean(topo, ctl_module)
+    # no warnings: every overflow an argument causes is the module's to catch
+    # (underflow is harmless and silent; a state corrupted behind the module's
+    # back may warn on its way to the restart)
+    strict = "ignore" if kind.startswith("corrupted") else "raise"
+    with np.errstate(over=strict, invalid=strict, divide=strict):
+        py = _python_faults(topo.module, ctl_module, rows, "zero")
+    _check_faults(py, expected, clean, f"{topo.name} Python {kind}")
+
+
+# --------------------------------------------------------------------------- init_from
+
+BOOT_ANGLE = 3.0             # rad of the first measured coordinate at boot
+
+
+def _constant_rows(module, y, n=400):
+    """n rows of zero input and constant samples y (ref 0, no poke)."""
+    return np.tile(np.concatenate([np.zeros(len(module.INPUTS)), y, [0.0, 0.0]]), (n, 1))
+
+
+def _boot_sample(module, deflection=0.0):
+    """The samples at boot: BOOT_ANGLE on the first coordinate, ``deflection``
+    on the second (0: a relaxed spring)."""
+    y = np.zeros(len(module.MEASURED))
+    y[0] = BOOT_ANGLE
+    if len(y) > 1:
+        y[1] = deflection
+    return y
+
+
+@pytest.mark.parametrize("start", ["from", "zero"])
+def test_init_from_gives_no_spurious_force_python(topo, start):
+    """Booted at 3 rad with zero input, init_from gives no force at all; init
+    (zero state) gives hundreds of newtons (the KF's gain from the angle)."""
+    ctl_module = generated_module(topo.name, "control")
+    rows = _constant_rows(topo.module, _boot_sample(topo.module))
+    out = _python_faults(topo.module, ctl_module, rows, start)
+    spurious = np.abs(out[:, :3]).max(axis=0)   # KF, split KF, EFO
+    print(f"{topo.name} Python, {start}: spurious force at {BOOT_ANGLE} rad: KF {spurious[0]:.3g} N, "
+          f"EFO {spurious[2]:.3g} N")
+    if start == "from":
+        assert spurious.max() <= 1e-9, spurious
+        assert not out[:, 4:8].any()
+    else:
+        assert spurious[0] > 100 and spurious[2] > 10, spurious
+
+
+def test_init_from_is_the_fixed_point_python(topo):
+    """For constant samples and zero input, init_from is where the filters stay;
+    the KF's estimate there is the static force to within 1 %, the EFO's is it."""
+    m = topo.module
+    step = topo.steps[m.MEASURED[-1]]
+    y = _boot_sample(m, deflection=100 * step)   # a loaded spring, 100 counts
+    kf, efo = m.KalmanFilter(), m.ExternalForceObserver()
+    kf.init_from(*y)
+    efo.init_from(*y)
+    x0, xi0 = kf.x.copy(), efo.xi.copy()
+    estimates = np.array([(kf.step(*np.zeros(len(m.INPUTS)), *y), efo.step(*y))
+                          for _ in range(200)])
+    scale = np.abs(x0) + 1e-300
+    assert np.all(np.abs(kf.x - x0) <= 1e-9 * scale + 1e-12), (kf.x, x0)
+    assert np.allclose(efo.xi, xi0, rtol=1e-12, atol=1e-12 * np.abs(y).max())
+    static = float(topo.actuator.observers.efo.static_row @ y)
+    assert static != 0
+    assert np.allclose(estimates[:, 1], static, rtol=1e-9)
+    assert np.allclose(estimates[:, 0], estimates[0, 0], rtol=1e-9)
+    assert abs(estimates[0, 0] - static) <= 0.01 * abs(static), (estimates[0, 0], static)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, "beyond"])
+def test_init_from_refuses_bad_samples_python(topo, bad):
+    m = topo.module
+    y = _boot_sample(m)
+    y[0] = m.LIMITS[0] * 2 if bad == "beyond" else bad
+    flag = m.STATUS_RANGE if bad == "beyond" else m.STATUS_MEASUREMENT
+    for filt in (m.KalmanFilter(), m.ExternalForceObserver()):
+        filt.init_from(*y)
+        assert filt.status == flag
+        state = filt.x if hasattr(filt, "x") else filt.xi
+        assert not state.any()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("real", ["double", "float"])
+@pytest.mark.parametrize("start", ["from", "zero"])
+def test_init_from_gives_no_spurious_force_c(topo, start, real):
+    rows = _constant_rows(topo.module, _boot_sample(topo.module))
+    c, py = _fault_run(topo, rows, real, start, f"boot_{start}_{real}")
+    spurious = np.abs(c[:, :3]).max(axis=0)
+    print(f"{topo.name} C {real}, {start}: spurious force at {BOOT_ANGLE} rad: KF "
+          f"{spurious[0]:.3g} N, EFO {spurious[2]:.3g} N")
+    if start == "from":
+        assert spurious.max() <= (1e-9 if real == "double" else 1e-3), spurious
+        assert not c[:, 4:8].any()
+        # the loaded spring too: C at rest where Python is
+        y = _boot_sample(topo.module, deflection=100 * topo.steps[topo.module.MEASURED[-1]])
+        loaded, py_loaded = _fault_run(topo, _constant_rows(topo.module, y), real, start,
+                                       f"boot_loaded_{real}")
+        # float: the KF's large gains on the rounded angle make it jitter by ~1e-4 N
+        tol = 1e-12 if real == "double" else 1e-4
+        assert relative_error(loaded[:, :3], py_loaded[:, :3]) <= tol
+    else:
+        assert spurious[0] > 100 and spurious[2] > 10, spurious
+        assert relative_error(c[:, :3], py[:, :3]) <= (1e-12 if real == "double" else 1e-5)

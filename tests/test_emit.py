@@ -4,6 +4,7 @@ import difflib
 import json
 import re
 import os
+import stat
 import subprocess
 import sys
 
@@ -12,6 +13,8 @@ import pytest
 from hypothesis import given, strategies as st
 
 from rfsea_gen.cli import main
+from rfsea_gen.emit import check_output_directory, stale, write
+from rfsea_gen.errors import OutputError
 from rfsea_gen.numeric import build_functions
 from rfsea_gen.printing import literal, literal_single
 from rfsea_gen.render import artefacts
@@ -227,4 +230,361 @@ def test_topology_without_a_controller_gets_its_observers(tmp_path, capsys):
     assert main(["generate", "--out", str(tmp_path / "gen"), str(path)]) == 0
     assert "no controller" in capsys.readouterr().err
     names = sorted(p.name for p in (tmp_path / "gen" / "passive").iterdir())
-    assert names == ["passive_context.json", "passive_observer.h", "passive_observer.py"]
+    assert names == ["passive_context.json", "passive_observer.h", "passive_observer.py",
+                     "passive_observer_q.h"]
+
+
+# --------------------------------------------------------------------------- targets not to replace
+
+RFSEA = str(DERIVE / "rfsea.toml")
+
+#: Every command that writes a file: (the file's name, argv writing it in ``directory``).
+#: Data files are absent: a refused target must be refused before any input is read.
+FILE_WRITERS = {
+    "identify --write": ("out.toml", lambda d: ["identify", RFSEA, "--frf", str(d / "absent.csv"),
+                                                "--write", str(d / "out.toml")]),
+    "identify --plot": ("out.png", lambda d: ["identify", RFSEA, "--frf", str(d / "absent.csv"),
+                                              "--plot", str(d / "out.png")]),
+    "simulate --plot": ("out.png", lambda d: ["simulate", RFSEA, "--plot", str(d / "out.png")]),
+    "frf --plot": ("out.svg", lambda d: ["frf", RFSEA, "--plot", str(d / "out.svg")]),
+    "replay --out": ("est.csv", lambda d: ["replay", RFSEA, str(d / "absent.csv"),
+                                           "--out", str(d / "est.csv")]),
+    "replay --plot": ("out.png", lambda d: ["replay", RFSEA, str(d / "absent.csv"),
+                                            "--plot", str(d / "out.png")]),
+    "report": ("report.md", lambda d: ["report", RFSEA, "--out", str(d)]),
+    "init": ("my_sea.toml", lambda d: ["init", "my_sea", "--out", str(d)]),
+}
+
+
+def _make_target(kind, path):
+    """Put something that is not a regular file at ``path``; returns what it points to."""
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "directory":
+        path.mkdir()
+    elif kind == "character device":  # a private /dev/null: harmless if it were replaced
+        try:
+            os.mknod(path, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        except (PermissionError, AttributeError):
+            pytest.skip("making a device needs root")
+    elif kind == "link to /dev/null":
+        os.symlink("/dev/null", path)
+    elif kind == "link to a regular file":
+        real = path.parent / "real.txt"
+        real.write_text("the user's file\n")
+        os.symlink(real, path)
+    else:
+        raise ValueError(kind)
+
+
+def _kind(path):
+    mode = os.lstat(path).st_mode
+    link = os.readlink(path) if stat.S_ISLNK(mode) else None
+    return stat.S_IFMT(mode), link
+
+
+TARGET_KINDS = ["fifo", "directory", "character device", "link to /dev/null",
+                "link to a regular file"]
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this platform")
+@pytest.mark.parametrize("kind", TARGET_KINDS)
+@pytest.mark.parametrize("writer", FILE_WRITERS)
+def test_writers_replace_only_regular_files(tmp_path, capsys, writer, kind):
+    """A symbolic link is refused too, even to a regular file: the file it points to
+    lies outside the directory asked for, and replacing the link would cut it."""
+    name, argv = FILE_WRITERS[writer]
+    target = tmp_path / name
+    _make_target(kind, target)
+    before, entries = _kind(target), sorted(os.listdir(tmp_path))
+    assert main(argv(tmp_path)) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("rfsea-gen: error: "), err
+    assert str(target) in err and ("cannot write" in err or "already exists" in err), err
+    assert _kind(target) == before and sorted(os.listdir(tmp_path)) == entries
+    if kind == "link to a regular file":
+        assert (tmp_path / "real.txt").read_text() == "the user's file\n"
+
+
+@pytest.mark.parametrize("kind", ["fifo", "regular file", "character device",
+                                  "link to a directory", "link to /dev/null"])
+def test_generate_replaces_only_directories(tmp_path, capsys, kind):
+    out = tmp_path / "gen"
+    out.mkdir()
+    target = out / "rfsea"
+    if kind == "regular file":
+        target.write_text("x")
+    elif kind == "link to a directory":
+        (tmp_path / "elsewhere").mkdir()
+        os.symlink(tmp_path / "elsewhere", target)
+    else:
+        _make_target(kind, target)
+    before = _kind(target)
+    assert main(["generate", "--out", str(out), RFSEA]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{target}: cannot write: not a directory" in err, err
+    assert _kind(target) == before and os.listdir(out) == ["rfsea"]
+    if kind == "link to a directory":
+        assert os.listdir(tmp_path / "elsewhere") == []
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this platform")
+def test_generate_refuses_an_output_that_is_not_a_directory(tmp_path, capsys):
+    os.mkfifo(tmp_path / "fifo")
+    assert main(["generate", "--out", str(tmp_path / "fifo"), RFSEA]) == 2
+    assert "cannot write" in capsys.readouterr().err
+    assert stat.S_ISFIFO(os.lstat(tmp_path / "fifo").st_mode)
+
+
+def test_the_real_dev_null_is_refused_before_anything_is_written():
+    """Only the check, which writes nothing: were it broken, no test may replace /dev/null."""
+    if not os.path.exists("/dev/null"):
+        pytest.skip("no /dev/null")
+    with pytest.raises(OutputError, match="/dev/null: cannot write: not a regular file"):
+        check_output_directory("/dev", ["null"])
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this platform")
+def test_refusal_removes_the_temporaries_an_interrupted_run_left(tmp_path, capsys):
+    os.mkfifo(tmp_path / "out.toml")
+    stale_temp = tmp_path / ".out.toml.ab12cd34.tmp"  # as mkstemp names them
+    stale_temp.write_text("half")
+    kept = [tmp_path / ".out.toml.notours.tmp", tmp_path / ".other.toml.ab12cd34.tmp",
+            tmp_path / "out.toml.ab12cd34.tmp"]
+    for path in kept:
+        path.write_text("not a temporary of ours")
+    argv = FILE_WRITERS["identify --write"][1](tmp_path)
+    assert main(argv) == 2
+    assert "not a regular file" in capsys.readouterr().err
+    assert not stale_temp.exists() and all(p.exists() for p in kept)
+
+
+# --------------------------------------------------------------------------- output trees
+
+def _tree(root, name):
+    """``{relative: bytes}`` of the files under ``root/name``; None when it is missing."""
+    top = root / name
+    if not top.is_dir():
+        return None
+    return {str(p.relative_to(top)): p.read_bytes() for p in top.rglob("*") if p.is_file()}
+
+
+def _dot_entries(root):
+    return sorted(p.name for p in root.iterdir() if p.name.startswith("."))
+
+
+def test_write_replaces_a_tree_whole(tmp_path):
+    root = tmp_path / "gen"
+    assert write({"t/a.h": "1\n", "t/b.py": "2\n"}, root) == [root / "t/a.h", root / "t/b.py"]
+    (root / "t" / "foreign.txt").write_text("mine")
+    (root / "t" / ".a.h.ab12cd34.tmp").write_text("a stray temporary")
+    (root / "t" / "sub").mkdir()
+    (root / "t" / "__pycache__").mkdir()  # Python's, not reported
+    diffs = stale({"t/a.h": "1\n", "t/b.py": "2\n"}, root)
+    assert [d.splitlines()[0] for d in diffs] == [
+        "--- committed/t/.a.h.ab12cd34.tmp", "--- committed/t/foreign.txt",
+        "--- committed/t/sub"]
+    assert all("not written by rfsea-gen" in d for d in diffs)
+    assert write({"t/a.h": "1\n", "t/b.py": "3\n"}, root) == [root / "t/b.py"]
+    assert _tree(root, "t") == {"a.h": b"1\n", "b.py": b"3\n"}
+    assert sorted(os.listdir(root / "t")) == ["a.h", "b.py"] and _dot_entries(root) == []
+    assert stale({"t/a.h": "1\n", "t/b.py": "3\n"}, root) == []
+
+
+def test_an_up_to_date_tree_is_left_alone(tmp_path):
+    root = tmp_path / "gen"
+    write({"t/a.h": "1\n"}, root)
+    inode = (root / "t").stat().st_ino, (root / "t" / "a.h").stat().st_ino
+    assert write({"t/a.h": "1\n"}, root) == []
+    assert ((root / "t").stat().st_ino, (root / "t" / "a.h").stat().st_ino) == inode
+
+
+def test_stale_reports_missing_changed_and_left_over(tmp_path):
+    root = tmp_path / "gen"
+    write({"t/a.h": "1\n", "t/b.h": "2\n"}, root)
+    (root / "t" / "b.h").unlink()
+    (root / "t" / "a.h").write_text("changed\n")
+    (root / ".t.new-ab12cd34").mkdir()
+    diffs = stale({"t/a.h": "1\n", "t/b.h": "2\n"}, root)
+    assert len(diffs) == 3
+    assert "-changed" in diffs[0] and "+1" in diffs[0]
+    assert "+++ generated/t/b.h" in diffs[1] and "+2" in diffs[1]
+    assert "committed/.t.new-ab12cd34" in diffs[2] and "interrupted run" in diffs[2]
+
+
+def test_write_removes_only_its_own_temporaries(tmp_path):
+    root = tmp_path / "gen"
+    root.mkdir()
+    ours = [root / ".t.new-ab12cd34", root / ".t.old-0123abcd"]
+    theirs = [root / ".u.new-ab12cd34", root / ".t.new-short", root / "t.new-ab12cd34",
+              root / ".t.new-ab12cd34x"]
+    for path in ours + theirs:
+        path.mkdir()
+        (path / "inside").write_text("x")
+    (root / ".t.new-99999999").write_text("a file, not a tree of ours")
+    write({"t/a.h": "1\n"}, root)
+    assert not any(p.exists() for p in ours)
+    assert all((p / "inside").exists() for p in theirs) and (root / ".t.new-99999999").is_file()
+    assert (root / "t" / "a.h").read_text() == "1\n"  # an old tree set aside is not a tree here
+
+
+def test_a_half_swap_is_undone(tmp_path):
+    """Killed between the fallback's two renames: the old tree is aside, none in place."""
+    root = tmp_path / "gen"
+    write({"t/a.h": "old\n"}, root)
+    aside = root / ".t.old-ab12cd34"
+    os.rename(root / "t", aside)
+    inode = aside.stat().st_ino
+    assert write({"t/a.h": "old\n"}, root) == []  # put back, and then up to date
+    assert (root / "t").stat().st_ino == inode and _dot_entries(root) == []
+
+
+@pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two renames"])
+def test_swap_with_and_without_an_atomic_exchange(tmp_path, monkeypatch, exchange):
+    import rfsea_gen.emit as emit
+
+    if exchange and not emit._exchange(tmp_path, tmp_path):
+        pytest.skip("no renameat2(RENAME_EXCHANGE) here")
+    if not exchange:
+        monkeypatch.setattr(emit, "_exchange", lambda a, b: False)
+    root = tmp_path / "gen"
+    write({"t/a.h": "old\n", "t/gone.h": "x\n"}, root)
+    assert write({"t/a.h": "new\n", "t/b.h": "b\n"}, root) == [root / "t/a.h", root / "t/b.h"]
+    assert _tree(root, "t") == {"a.h": b"new\n", "b.h": b"b\n"} and _dot_entries(root) == []
+    assert oct((root / "t").stat().st_mode & 0o777) == oct(0o777 & ~_umask())
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def test_a_failure_while_staging_leaves_every_tree_as_it_was(tmp_path, monkeypatch):
+    import rfsea_gen.emit as emit
+
+    root = tmp_path / "gen"
+    write({"t/a.h": "old\n", "u/a.h": "old\n"}, root)
+    real, calls = emit._stage_tree, []
+
+    def second_fails(*args):
+        calls.append(args)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device", str(root))
+        return real(*args)
+    monkeypatch.setattr(emit, "_stage_tree", second_fails)
+    with pytest.raises(OSError):
+        write({"t/a.h": "new\n", "u/a.h": "new\n"}, root)
+    assert _tree(root, "t") == _tree(root, "u") == {"a.h": b"old\n"}
+    assert _dot_entries(root) == []
+
+
+# --------------------------------------------------------------------------- killed runs
+
+#: Runs the command line, SIGKILLing itself at the first temporary (file or tree) it
+#: makes, or just before or just after its first rename; ``exchange=no`` takes away
+#: renameat2, so the two-rename fallback runs.
+KILLER = '''
+import os, signal, sys, tempfile
+import rfsea_gen.emit as emit
+from rfsea_gen.cli import main
+
+point, exchange, argv = sys.argv[1], sys.argv[2], sys.argv[3:]
+
+def die():
+    os.kill(os.getpid(), signal.SIGKILL)
+
+def killing(function, after):
+    def wrapped(*args, **kwargs):
+        if not after:
+            die()
+        function(*args, **kwargs)
+        die()
+    return wrapped
+
+if exchange == "no":
+    emit._exchange = lambda a, b: False
+if point == "temporary":
+    tempfile.mkdtemp = killing(tempfile.mkdtemp, after=True)
+    tempfile.mkstemp = killing(tempfile.mkstemp, after=True)
+else:
+    after = point == "after rename"
+    os.rename = killing(os.rename, after)
+    os.replace = killing(os.replace, after)
+    if exchange == "yes":
+        emit._exchange = killing(emit._exchange, after)
+sys.exit(main(argv))
+'''
+
+KILL_TOPOLOGIES = [str(DERIVE / "rfsea.toml"), str(DERIVE / "fsea.toml")]
+OLD = ["--param", "M_l=30"]
+
+
+def _killed(tmp_path, point, exchange, argv):
+    script = tmp_path / "killer.py"
+    script.write_text(KILLER)
+    proc = subprocess.run([sys.executable, str(script), point, exchange, *argv],
+                          capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == -9, proc.stderr  # killed where asked, not finished
+    return proc
+
+
+def _generated_by_a_subprocess(out, argv):
+    """The trees a normal run makes (a subprocess: the templates as they are on disk,
+    as the killed run read them, not as this process compiled them)."""
+    subprocess.run([sys.executable, "-m", "rfsea_gen", "generate", "--out", str(out), *argv],
+                   check=True, capture_output=True, cwd=ROOT)
+    return {n: _tree(out, n) for n in ("rfsea", "fsea")}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("point, exchange, expect", [
+    ("temporary", "yes", {"rfsea": "old", "fsea": "old"}),
+    ("before rename", "yes", {"rfsea": "old", "fsea": "old"}),
+    ("after rename", "yes", {"rfsea": "new", "fsea": "old"}),
+    ("before rename", "no", {"rfsea": "old", "fsea": "old"}),
+    ("after rename", "no", {"rfsea": "aside", "fsea": "old"}),
+])
+def test_killed_generation_leaves_each_tree_old_or_new(tmp_path, capsys, point, exchange,
+                                                       expect):
+    if exchange == "yes":
+        import rfsea_gen.emit as emit
+
+        if not emit._exchange(tmp_path, tmp_path):
+            pytest.skip("no renameat2(RENAME_EXCHANGE) here")
+    out = tmp_path / "gen"
+    assert main(["generate", "--out", str(out), *OLD, *KILL_TOPOLOGIES]) == 0
+    old_and_new = {"old": {n: _tree(out, n) for n in ("rfsea", "fsea")}}
+    _killed(tmp_path, point, exchange, ["generate", "--out", str(out), *KILL_TOPOLOGIES])
+    old_and_new["new"] = _generated_by_a_subprocess(tmp_path / "new", KILL_TOPOLOGIES)
+    assert old_and_new["old"]["rfsea"] != old_and_new["new"]["rfsea"]
+    left = _dot_entries(out)
+    assert left, "killed before it wrote anything: the test proves nothing"
+    for name, state in expect.items():
+        if state == "aside":  # between the fallback's renames: the old tree set aside
+            assert _tree(out, name) is None
+            aside = [e for e in left if e.startswith(f".{name}.old-")]
+            assert len(aside) == 1 and _tree(out, aside[0]) == old_and_new["old"][name]
+        else:
+            assert _tree(out, name) == old_and_new[state][name], (name, state)
+    capsys.readouterr()
+    # --check tells the truth: never "up to date" with a temporary or a tree aside
+    for params in (OLD, []):
+        assert main(["generate", "--check", "--out", str(out), *params, *KILL_TOPOLOGIES]) == 1
+        diff = capsys.readouterr().out
+        assert all(f"committed/{entry}\n" in diff for entry in left), diff[-2000:]
+    # the next run finishes the job and cleans every temporary
+    assert main(["generate", "--out", str(out), *KILL_TOPOLOGIES]) == 0
+    assert _dot_entries(out) == [] and sorted(os.listdir(out)) == ["fsea", "rfsea"]
+    assert main(["generate", "--check", "--out", str(out), *KILL_TOPOLOGIES]) == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("point", ["temporary", "before rename"])
+def test_killed_single_file_write_is_cleaned_by_the_next_run(tmp_path, capsys, point):
+    _killed(tmp_path, point, "yes", ["init", "my_sea", "--out", str(tmp_path)])
+    assert not (tmp_path / "my_sea.toml").exists()
+    temps = [p for p in _dot_entries(tmp_path) if p.startswith(".my_sea.toml.")]
+    assert len(temps) == 1 and temps[0].endswith(".tmp")
+    assert main(["init", "my_sea", "--out", str(tmp_path)]) == 0
+    assert _dot_entries(tmp_path) == [] and (tmp_path / "my_sea.toml").is_file()

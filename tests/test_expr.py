@@ -2,6 +2,8 @@
 import operator
 import string
 
+import re
+
 import pytest
 import sympy
 from hypothesis import given, settings, strategies as st
@@ -140,8 +142,8 @@ def test_declared_function_name_can_be_a_value():
     ("x^(1/1000)", "exponent 1/1000 is out of range"),
     ("x^-13", "exponent -13 is out of range"),
     ("1e999999999", "out of range"),
-    ("((((((9^12)^12)^12)^12)^12)^12)", "numbers grow too large"),
-    ("(((((3*x)^12)^12)^12)^12)^12", "numbers grow too large"),
+    ("((((((9^12)^12)^12)^12)^12)^12)", "numbers grow too large|is out of range"),
+    ("(((((3*x)^12)^12)^12)^12)^12", "numbers grow too large|is out of range"),
     ("sqrt(" + "9" * 3000 + ")", "number too large to take a root of"),
     ("(" * 41 + "x" + ")" * 41, "nested more than 40 levels deep"),
     ("-" * 41 + "x", "nested more than 40 levels deep"),
@@ -150,7 +152,8 @@ def test_declared_function_name_can_be_a_value():
     ("x" * 4001, "expression is 4001 characters long (limit 4000)"),
 ])
 def test_resource_limits(text, message):
-    with pytest.raises(ExprError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    # "a|b": either message is right (which limit is met first may change)
+    with pytest.raises(ExprError, match="|".join(map(re.escape, message.split("|")))):
         parse(text, NAMES)
 
 
@@ -268,9 +271,25 @@ def to_sympy(tree):
 
 
 def check(value):
-    if value.has(sympy.zoo, sympy.nan, sympy.oo):
+    if value.has(sympy.zoo, sympy.nan, sympy.oo) or any(map(out_of_range, constants(value))):
         raise Undefined
     return value
+
+
+def constants(value):
+    """Every constant node of ``value`` and the constant factor or term of each
+    product or sum."""
+    for node in sympy.preorder_traversal(value):
+        if not node.free_symbols:
+            yield node
+        elif node.is_Mul or node.is_Add:
+            yield node.as_independent(*node.free_symbols, as_Add=node.is_Add)[0]
+
+
+def out_of_range(constant):
+    """Not real, or beyond 1e+-300 (sympy Floats: 1e-400 is not 0 in them)."""
+    real, imaginary = constant.evalf(30).as_real_imag()
+    return imaginary != 0 or (real != 0 and not 1e-300 <= abs(real) <= 1e300)
 
 
 @settings(max_examples=300, deadline=None)
@@ -284,3 +303,28 @@ def test_round_trip_matches_direct_construction(tree):
             parse(text, NAMES)
         return
     assert parse(text, NAMES) == expected
+
+
+# -- constants: bounded magnitude, decided without unbounded evaluation
+
+
+@pytest.mark.parametrize("text, message", [
+    ("exp(exp(exp(100)))", "exp(exp(100)) is out of range"),
+    ("x*exp(exp(exp(exp(exp(9)))))", "is out of range"),
+    ("exp(691)", "exp(691) is out of range"),
+    ("exp(-700)*x", "exp(-700) is out of range"),
+    ("1e99*1e99*1e99*1e99*x", "constant 1.000e+396 is out of range"),
+    ("(1e-99)^4*x", "constant 1.000e-396 is out of range"),
+    ("x*exp(600)^2", "is out of range"),
+    ("log(-1)*x", "the constant I*pi is not real"),
+    ("(sin(1)^2 + cos(1)^2 - 1)*x", "cannot be told from zero"),
+])
+def test_constants_out_of_range_are_refused(text, message):
+    with pytest.raises(ExprError, match=re.escape(message)):
+        parse(text, NAMES)
+
+
+@pytest.mark.parametrize("text", ["exp(690)*x", "exp(-690)*x", "1e-99*1e-99*1e-99*x",
+                                  "x*exp(sin(1e99))", "x*(2 - sqrt(3))", "log(1e99)*x"])
+def test_constants_within_range_are_accepted(text):
+    parse(text, NAMES)

@@ -45,14 +45,17 @@ def _wrappers(name, real):
     return f"""#define {P}_REAL {real}
 #include "{name}_observer.h"
 void fw_kf_init({p}_kf_t *kf) {{ {p}_kf_init(kf); }}
+void fw_kf_init_from({p}_kf_t *kf{params(measured)}) {{ {p}_kf_init_from(kf{args(measured)}); }}
 {real} fw_kf_update({p}_kf_t *kf{params(measured)}) {{ return {p}_kf_update(kf{args(measured)}); }}
 void fw_kf_predict({p}_kf_t *kf{params(inputs)}) {{ {p}_kf_predict(kf{args(inputs)}); }}
 {real} fw_kf_step({p}_kf_t *kf{params(inputs + measured)}) {{ return {p}_kf_step(kf{args(inputs + measured)}); }}
 void fw_efo_init({p}_efo_t *efo) {{ {p}_efo_init(efo); }}
+void fw_efo_init_from({p}_efo_t *efo{params(measured)}) {{ {p}_efo_init_from(efo{args(measured)}); }}
 {real} fw_efo_step({p}_efo_t *efo{params(measured)}) {{ return {p}_efo_step(efo{args(measured)}); }}
 #include "{name}_control.h"
 void fw_ctl_init({p}_ctl_t *ctl, unsigned int mode, {real} M_g, {real} B_g, {real} K_g) {{ {p}_ctl_init(ctl, mode, M_g, B_g, K_g); }}
 {real} fw_ctl_step({p}_ctl_t *ctl, {real} ref{params(measured)}) {{ return {p}_ctl_step(ctl, ref{args(measured)}); }}
+void fw_ctl_rest_from({p}_ctl_t *ctl{params(measured)}) {{ {p}_ctl_rest_from(ctl{args(measured)}); }}
 """
 
 
@@ -202,3 +205,18 @@ def test_headers_combine_in_either_order(tmp_path, order, language, real):
                        f"return (int)kf.status; }}\n")
         run([cc, *LANGUAGES[language], "-O2", *WARNINGS, f"-I{GENERATED / name}", src, "-o",
              tmp_path / name])
+
+
+@pytest.mark.parametrize("real", ["float", "double"])
+def test_cppcheck_is_clean_on_every_function(tmp_path, real):
+    """Both headers together, every function instantiated (init_from, the fault
+    paths, rest_from): cppcheck finds nothing."""
+    cppcheck = tool("cppcheck")
+    for name in SHIPPED:
+        src = tmp_path / f"{name}_{real}.c"
+        src.write_text(_wrappers(name, real))
+        proc = run([cppcheck, "--std=c99", "--enable=warning,style,performance,portability",
+                    "--error-exitcode=1", "--inline-suppr", "--quiet",
+                    "--suppress=missingIncludeSystem", f"-I{GENERATED / name}", src])
+        findings = [ln for ln in proc.stderr.splitlines() if re.search(r"\b(error|warning|style)\b", ln)]
+        assert findings == [], "\n".join(findings)

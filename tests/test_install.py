@@ -77,7 +77,9 @@ def test_the_wheel_carries_the_package_templates_and_examples(built):
         meta = z.read(f"rfsea_gen-{rfsea_gen.__version__}.dist-info/METADATA").decode()
     expected = ({f"rfsea_gen/{f}" for f in _files(ROOT / "rfsea_gen", "*.py")}
                 | {f"rfsea_gen/templates/{f}" for f in _files(ROOT / "templates")}
-                | {f"rfsea_gen/example_topologies/{n}.toml" for n in SHIPPED})
+                | {f"rfsea_gen/example_topologies/{n}.toml" for n in SHIPPED}
+                | {f"rfsea_gen/example_topologies/studies/{f}"
+                   for f in _files(DERIVE / "studies")})
     assert expected <= names, sorted(expected - names)
     # nothing outside the package: no site-packages/templates, no tests
     assert {n.split("/")[0] for n in names} == {"rfsea_gen", wheel.name.split("-py3")[0]
@@ -161,5 +163,17 @@ def test_the_installed_package_works_outside_the_repository(venv, tmp_path):
     assert sim["observer"] == "my_sea" and sim["cases"]
     rfsea_gen_cmd("report", "my_sea.toml", "--out", "report")
     assert (work / "report" / "report.html").stat().st_size > 0
+    # a study of the user's own topology, on two local processes
+    (work / "my_study.toml").write_text(
+        '[study]\ndesign = "my_sea.toml"\ndraws = 4\n[scenario]\ncase = "paper-1"\n'
+        '[choices]\nq_cutoff_hz = [10.0, 20.0]\n')
+    summary = json.loads(rfsea_gen_cmd("study", "my_study.toml", "--workers", "2",
+                                       "--json").stdout)
+    assert summary["runs"] == 8 and summary["designs"]["my_sea"]["ok"] == 8
+    assert (work / "my_study_study" / "my_study.csv").is_file()
+    shipped = run([venv / "bin" / "python", "-c", "from rfsea_gen.study import read_study, "
+                   "shipped_study; print(read_study(shipped_study('unlumped')).plant.name)"],
+                  cwd=work, env=env)
+    assert shipped.stdout.strip() == "rfsea"
     version = run([venv / "bin" / "python", "-m", "rfsea_gen", "--version"], cwd=work, env=env)
     assert version.stdout.strip() == f"rfsea-gen {rfsea_gen.__version__}"

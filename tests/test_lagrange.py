@@ -249,3 +249,61 @@ def test_two_mass_file_is_the_unlumped_limit(rfsea, twomass):
         lumped, unlumped = getattr(twomass, name), getattr(rfsea, name).xreplace(limit)
         assert (lumped - unlumped).applyfunc(sp.cancel) == sp.zeros(*lumped.shape), name
     assert sp.cancel(twomass.denominator / rfsea.denominator.xreplace(limit)).is_number
+
+
+# --------------------------------------------------------------------------- symbolic budget
+
+a, b, c = sp.symbols("a b c", positive=True)
+
+
+@pytest.mark.parametrize("matrix, bound", [
+    (sp.diag(a, b, c), 1),
+    (sp.Matrix([[a, b], [b, c]]), 2),
+    (sp.Matrix([[a + b, c], [c, a + b + c]]), 7),
+    (sp.zeros(3, 3), 0),
+    (sp.Matrix([[a, 0, 0], [0, b + c, 0], [0, 0, a + b + c]]), 6),
+])
+def test_expansion_bound_is_the_permanent_of_the_term_counts(matrix, bound):
+    from rfsea_gen.lagrange import expansion_bound
+
+    assert expansion_bound(matrix) == bound
+    determinant = sp.expand(matrix.det())
+    terms = len(sp.Add.make_args(determinant)) if determinant != 0 else 0
+    assert terms <= bound
+
+
+def test_shipped_topologies_stay_symbolic(shipped):
+    d = shipped.derivation
+    assert d.symbolic_note is None
+    assert d.A is not None and d.numerators is not None
+
+
+def test_over_the_budget_the_derivation_is_numeric_with_a_note(monkeypatch, shipped):
+    """The same file, symbolic and over a budget of zero: the note, no symbolic state
+    space or transfer matrix, and the numeric model the same."""
+    from rfsea_gen import lagrange
+
+    monkeypatch.setattr(lagrange, "SYMBOLIC_BUDGET", 0)
+    d = derive(shipped.topology)
+    assert d.A is None and d.B is None and d.numerators is None and d.denominator is None
+    assert "budget 0" in d.symbolic_note and "numerically" in d.symbolic_note
+    numeric, symbolic = numeric_model(d), shipped.model
+    for name in ("A", "B", "C", "D"):
+        expected = getattr(symbolic, name)
+        np.testing.assert_allclose(getattr(numeric, name), expected, rtol=1e-10,
+                                   atol=1e-10 * np.abs(expected).max(initial=1.0))
+
+
+@pytest.mark.parametrize("coordinates, terms", [(4, 2), (3, 5)])
+def test_dense_models_skip_the_symbolic_inverse(coordinates, terms):
+    """Fully coupled files of a few kilobytes whose symbolic inverse took minutes."""
+    from harness import time_limit
+    from topologies import dense
+
+    with time_limit(120):
+        d = derive(loads(dense(coordinates, terms)))
+        model = numeric_model(d)
+    assert d.A is None and d.numerators is None and "budget" in d.symbolic_note
+    n = model.n_dof
+    solved = np.linalg.solve(model.mass, np.hstack([-model.stiffness, -model.damping]))
+    np.testing.assert_allclose(model.A[n:2 * n, :2 * n], solved)

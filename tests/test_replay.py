@@ -209,7 +209,8 @@ def test_cli_json_has_the_figures_only_with_a_reference(fsea_log, capsys):
     assert set(out["observers"]) == {"kf", "efo"}
     for figures in out["observers"].values():
         assert figures["rms"] is figures["max_abs"] is figures["lag_s"] is None
-        assert figures["flagged"] == {"STATUS_MEASUREMENT": 0, "STATUS_INPUT": 0}
+        assert figures["flagged"] == {"STATUS_MEASUREMENT": 0, "STATUS_INPUT": 0,
+                                      "STATUS_RANGE": 0, "STATUS_STATE": 0}
     assert main(["replay", topology, str(fsea_log), "--json", "--reference", "F_true"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["reference"] == "F_true"
@@ -293,15 +294,24 @@ def _with_cells(log_path, tmp_path, column, rows, value):
     return out
 
 
-def test_an_absurd_sample_is_refused_not_averaged_away(fsea_log, tmp_path, capsys):
-    """A finite but absurd torque sends the observers to infinity: the replay says
-    where, rather than reporting figures of the samples before it."""
+def test_an_absurd_sample_restarts_the_filters_and_is_flagged(fsea_log, tmp_path, capsys):
+    """A finite but absurd torque would send the observers to infinity: the
+    generated filters restart at rest instead, and the replay counts the flag."""
     bad = _with_cells(fsea_log, tmp_path, "tau_m", [6], "1e308")
     assert main(["replay", str(DERIVE / "fsea.toml"), str(bad), "--reference", "F_true",
-                 "--json"]) == 2
-    captured = capsys.readouterr()
-    assert captured.out == "" and captured.err.count("\n") == 1
-    assert ": sample 8 (t = 0.007 s): the kf estimates are not finite" in captured.err
+                 "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    flagged = result["observers"]["kf"]["flagged"]
+    assert flagged["STATUS_STATE"] >= 1 and flagged["STATUS_RANGE"] == 0
+    assert result["observers"]["kf"]["rms"] is not None   # finite figures
+
+
+def test_a_sample_beyond_its_sensor_limit_is_flagged(fsea_log, tmp_path, capsys):
+    bad = _with_cells(fsea_log, tmp_path, "x_s", [10], "1e30")
+    assert main(["replay", str(DERIVE / "fsea.toml"), str(bad), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    for observer in ("kf", "efo"):
+        assert result["observers"][observer]["flagged"]["STATUS_RANGE"] == 1
 
 
 def test_a_reference_without_a_finite_sample_is_refused(fsea_log, tmp_path, capsys):

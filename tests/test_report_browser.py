@@ -32,7 +32,7 @@ import rfsea_gen
 from rfsea_gen.report import CSP, build_report, to_html
 
 from harness import math_blocks, tool
-from topologies import HOSTILE, HOSTILE_DESCRIPTION, HOSTILE_ERRATUM
+from topologies import HOSTILE_DESCRIPTION, HOSTILE_LINE_ERRATUM, HOSTILE_ONE_LINE
 
 pytestmark = pytest.mark.slow
 
@@ -205,7 +205,7 @@ def chromium():
 def hostile_page(chromium, tmp_path_factory):
     """``(path of report.html, formulas)`` of the hostile topology."""
     work = tmp_path_factory.mktemp("browser")
-    (work / "hostile.toml").write_text(HOSTILE)
+    (work / "hostile.toml").write_text(HOSTILE_ONE_LINE)
     report = build_report(rfsea_gen.load(work / "hostile.toml"))
     page = work / "report.html"
     page.write_text(to_html(report))
@@ -218,7 +218,7 @@ def test_report_renders_offline_as_mathml(chromium, hostile_page, tmp_path):
     assert problems(layout, requests, netlog, formulas) == {}
     # the file's texts are on the page as text, and none of them ran
     assert HOSTILE_DESCRIPTION in layout["text"]
-    assert " ".join(HOSTILE_ERRATUM.split()) in " ".join(layout["text"].split())
+    assert HOSTILE_LINE_ERRATUM in layout["text"]
     assert layout["title"] == "rfsea-gen report: onemass"
 
 

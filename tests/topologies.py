@@ -6,7 +6,8 @@ from rfsea_gen.observers import design
 from rfsea_gen.topology import loads
 
 __all__ = ["ONE_MASS", "TWO_INPUTS", "PRODUCT", "ROTARY", "HOSTILE", "HOSTILE_DESCRIPTION",
-           "HOSTILE_PARAMETER", "HOSTILE_ASSUMPTION", "HOSTILE_ERRATUM", "small"]
+           "HOSTILE_PARAMETER", "HOSTILE_ASSUMPTION", "HOSTILE_ERRATUM", "small",
+           "HOSTILE_NAMES", "NEAR_MISS_NAMES", "hostile_name", "rename_names", "dense"]
 
 # No known input: a mass on a spring, only pushed from outside (estimated F_e).
 ONE_MASS = '''
@@ -202,3 +203,117 @@ kind = "equation"
 printed = "F_e = M_1*diff(x_p,2) + K_1*x_p"
 erratum = '''{HOSTILE_ERRATUM}'''
 """)
+
+
+def dense(coordinates, terms):
+    """A chain of ``coordinates`` masses with fully coupled mass, damping and
+    stiffness matrices, each entry a sum of ``terms`` parameters (drawn in turn
+    from a pool of 20 per matrix); a known force on the first mass, an estimated
+    one on the last, every coordinate measured. Small as a file, but its
+    symbolic inverse and transfer matrix are very large."""
+    names = [f"q_{i}" for i in range(coordinates)]
+    pools = {"m": ("kg", 1.0), "c": ("N*s/m", 20.0), "k": ("N/m", 5000.0)}
+    lines = ["[topology]", f'name = "dense{coordinates}x{terms}"', "", "[parameters]"]
+    lines += [f'{p}_{k} = {{ value = {value}, unit = "{unit}" }}'
+              for p, (unit, value) in pools.items() for k in range(20)]
+    lines += ["", "[coordinates]"] + [f'{q} = {{ unit = "m" }}' for q in names]
+    pairs = [(i, j) for i in range(coordinates) for j in range(i, coordinates)]
+
+    def form(pool, of):
+        out = []
+        for e, (i, j) in enumerate(pairs):
+            entry = " + ".join(f"{pool}_{(e * terms + t) % 20}" for t in range(terms))
+            # a heavy diagonal keeps the matrices positive definite at the values
+            weight = f"{4 * coordinates}*" if i == j else ""
+            twice = "" if i == j else "2*"
+            out.append(f"{twice}{weight}({entry})*{of(names[i])}*{of(names[j])}")
+        return "1/2*(" + " + ".join(out) + ")"
+
+    lines += ["", "[energy]", f'kinetic = "{form("m", lambda q: f"diff({q})")}"',
+              f'potential = "{form("k", lambda q: q)}"',
+              f'dissipation = "{form("c", lambda q: f"diff({q})")}"',
+              "", "[inputs]", f'F_u = {{ unit = "N", acts_on = "{names[0]}" }}',
+              f'F_e = {{ unit = "N", acts_on = "{names[-1]}", estimated = true }}',
+              "", "[model]", f"independent = {names}".replace("'", '"'),
+              f"measured = {names}".replace("'", '"'),
+              "", "[observer]", "sample_time = 1e-3"]
+    for q in names:
+        lines += [f"[observer.sensors.{q}]", "step = 1e-6"]
+    lines += ["[observer.noise.random_walk]", "F_e = 1.0e3",
+              "[observer.noise.input]", "F_u = 1.0e-4"]
+    return "\n".join(lines) + "\n"
+
+
+#: A one-line erratum with every kind of markup a free text can hold (never a
+#: backslash, so no TeX: the multi-line, TeX-quoting HOSTILE_ERRATUM is refused).
+HOSTILE_LINE_ERRATUM = ("<script>alert(1)</script> | cell # heading <iframe "
+                        "src=\"http://127.0.0.1:9/\"></iframe> [r]: javascript:x "
+                        "[l](javascript:alert(1)) $x^2$ www.example.org a@b.example "
+                        "&lt;b&gt; _em_ ~~gone~~ <http://127.0.0.1:9/>")
+#: HOSTILE with that erratum: a file that loads, every free text hostile.
+HOSTILE_ONE_LINE = HOSTILE.replace(HOSTILE_ERRATUM, HOSTILE_LINE_ERRATUM)
+__all__ += ["HOSTILE_LINE_ERRATUM", "HOSTILE_ONE_LINE"]
+
+
+#: Names that break generated code unless refused, by class. ``{name}`` and
+#: ``{NAME}`` stand for the topology's name, ``{coord}`` and ``{COORD}`` for one
+#: of its measured coordinates (see :func:`hostile_name`).
+HOSTILE_NAMES = {
+    "C and C++ keywords": [  # C89, C99, C11, C23, C++98 to C++23, TS, GNU
+        "auto", "register", "volatile", "goto", "restrict", "inline", "typeof",
+        "typeof_unqual", "alignas", "alignof", "bool", "constexpr", "nullptr",
+        "static_assert", "thread_local", "asm", "class", "template", "typename", "virtual",
+        "mutable", "explicit", "friend", "namespace", "operator", "wchar_t", "char16_t",
+        "char32_t", "decltype", "noexcept", "concept", "requires", "co_await", "co_return",
+        "co_yield", "char8_t", "consteval", "constinit", "export", "import", "module",
+        "final", "override", "xor", "bitand", "compl", "not_eq", "reflexpr", "synchronized",
+        "fortran", "main"],
+    "C library and platform macros": [
+        "NAN", "INFINITY", "HUGE_VAL", "HUGE_VALF", "EDOM", "ERANGE", "EILSEQ", "EINVAL",
+        "I", "complex", "imaginary", "CMPLX", "int32_t", "uint8_t", "int_fast16_t",
+        "size_t", "INT32_MAX", "SIZE_MAX", "true", "false", "NULL", "errno", "offsetof",
+        "sinf", "fabsf", "sqrtl", "isnan", "signbit", "M_PI", "M_E", "FLT_EPSILON",
+        "DBL_MAX", "CHAR_BIT", "EOF", "stdout", "EXIT_FAILURE", "printf", "memcpy",
+        "FE_INEXACT", "noreturn", "linux", "unix", "i386", "sun", "mips", "WIN32"],
+    "template identifiers": [
+        "ref", "AD", "BD", "C", "L", "EFO_H", "EFO_G", "IMP_A", "LOOP_D", "C_LOAD", "TS",
+        "STATES", "INPUTS", "MEASURED", "LIMITS", "KF_BOUND", "STATUS_MEASUREMENT",
+        "STATUS_INPUT", "STATUS_INVALID", "KalmanFilter", "ExternalForceObserver",
+        "Controller", "estimate", "estimate_k", "np", "self", "kf", "efo", "ctl", "y", "u",
+        "d", "v", "tau", "logs", "inputs", "measured", "any", "float", "int", "len",
+        "max", "range", "ValueError", "match", "case", "type", "None", "lambda"],
+    "names built on the topology's name": [
+        "{name}_real", "{name}_kf_t", "{name}_kf_init", "{name}_kf_update",
+        "{name}_kf_predict", "{name}_kf_step", "{name}_efo_step", "{name}_ctl_step",
+        "{name}_ctl_t", "{NAME}_REAL", "{NAME}_TS", "{NAME}_LIT", "{NAME}_FINITE",
+        "{NAME}_N_STATES", "{NAME}_STATUS_INPUT", "{NAME}_CTL_OPEN", "{NAME}_OBSERVER_H",
+        "{NAME}_X_{COORD}", "{name}_X_{coord}", "{NAME}_LIMIT_{COORD}", "{name}_REAL",
+        "{NAME}_kf_step"],
+    "case collisions after derivation": [
+        "{coord}_DOT", "{coord}_Dot", "{COORD}_DDOT", "{COORD}", "{coord}_dot"],
+    "reserved underscores": ["a__b", "x__y_z", "_x", "x_", "__x"],
+}
+
+#: Names close to those above that are not reserved: accepted, and the
+#: generated code built with them compiles and runs. No two differ only in case.
+NEAR_MISS_NAMES = [
+    "Nan", "Ref", "kf2", "ctl_gain", "linux2", "Edom", "sinf2", "Complex", "i", "n", "w",
+    "o", "f", "mode", "statuses", "M_g", "x0", "err0", "Tau", "value", "limit", "order",
+    "rows", "{name}_x", "{name}_gain", "{name}_real2", "{NAME}_TS2", "{coord}_d0t", "Ctl",
+    "concepts", "requires2", "Float", "Self", "Kf", "estimate2", "M_PI2", "Int32_t"]
+
+
+def hostile_name(pattern, topology, coordinate):
+    """A name of :data:`HOSTILE_NAMES` or :data:`NEAR_MISS_NAMES` for a topology."""
+    return pattern.format(name=topology, NAME=topology.upper(), coord=coordinate,
+                          COORD=coordinate.upper())
+
+
+def rename_names(text, mapping):
+    """A topology text with declared names (whole words) replaced at once by
+    ``mapping``, everywhere but in errata (free text, some near their length limit)."""
+    import re
+    pattern = re.compile(r"\b(" + "|".join(map(re.escape, mapping)) + r")\b")
+    return "".join(line if line.startswith("erratum") else
+                   pattern.sub(lambda m: mapping[m.group()], line)
+                   for line in text.splitlines(keepends=True))

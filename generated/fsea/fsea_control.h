@@ -38,8 +38,19 @@
  *   every 0.001 s, with the samples of this period:
  *     tau_m = fsea_ctl_step(&ctl, ref, theta_m, x_s);   (hold it over the period)
  *
- * Non-finite ref or measurement: the state is kept, the last command is
- * returned and FSEA_CTL_STATUS_INVALID is set until the next init.
+ *   fsea_ctl_rest_from(&ctl, theta_m, x_s);   (optional, after init: start at rest at the samples)
+ *
+ * Faults (status flags, they stay set until the next init):
+ *   FSEA_CTL_STATUS_INVALID  a non-finite ref or sample;
+ *   FSEA_CTL_STATUS_RANGE    a finite sample beyond its sensor's limit
+ *                            (FSEA_LIMIT_THETA_M, FSEA_LIMIT_X_S),
+ *                            or (but in OPEN mode) a ref beyond FSEA_CTL_REF_LIMIT,
+ *                            the largest force the sensors can show;
+ *     either way the state is kept and the last command is returned;
+ *   FSEA_CTL_STATUS_STATE    the state or the command became non-finite (an
+ *     absurd ref): the controller restarts at rest at the current samples
+ *     (fsea_ctl_rest_from) and returns the last command.
+ * The command is finite whatever the arguments.
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++, in double and float.
@@ -72,6 +83,9 @@ typedef FSEA_REAL fsea_real;
 #endif
 /* true for finite values, false for NaN and infinities (IEEE arithmetic) */
 #define FSEA_FINITE(v) ((v) - (v) == (v) - (v))
+/* the largest |value| each sensor reports; a sample beyond it is a measurement fault */
+#define FSEA_LIMIT_THETA_M FSEA_LIT(674651.8852261009, 6.746519e+05)  /* theta_m [rad] */
+#define FSEA_LIMIT_X_S FSEA_LIT(2621.44, 2.62144e+03)  /* x_s [m] */
 #endif
 
 #define FSEA_CTL_OPEN 0u
@@ -79,6 +93,9 @@ typedef FSEA_REAL fsea_real;
 #define FSEA_CTL_IMPEDANCE 2u
 #define FSEA_CTL_STATUS_INVALID 1u
 #define FSEA_CTL_STATUS_MODE 2u
+#define FSEA_CTL_STATUS_RANGE 4u
+#define FSEA_CTL_STATUS_STATE 8u
+#define FSEA_CTL_REF_LIMIT FSEA_LIT(370540544.00000924, 3.7054054e+08)  /* N: |-1.367634656782371e-11*theta_m + 141350.0*x_s| at the sensor limits */
 #define FSEA_CTL_LOW_M_G FSEA_LIT(100.0, 100.0)
 #define FSEA_CTL_LOW_B_G FSEA_LIT(700.0, 700.0)
 #define FSEA_CTL_LOW_K_G FSEA_LIT(2000.0, 2000.0)
@@ -125,17 +142,46 @@ static inline void fsea_ctl_init(fsea_ctl_t *ctl, unsigned int mode, fsea_real M
     }
 }
 
+/* Put the filters at rest at the samples y (mode, gains, command and status
+ * kept): the differentiator at the load position, the force loop at its rest
+ * with the measured force as reference. Samples that are not finite or beyond
+ * their limits change nothing but the status. */
+static inline void fsea_ctl_rest_from(fsea_ctl_t *ctl, fsea_real theta_m, fsea_real x_s)
+{
+    if (!(theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
+        ctl->status |= (FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_CTL_STATUS_RANGE : FSEA_CTL_STATUS_INVALID;
+        return;
+    }
+    {
+        const fsea_real x_l_ = FSEA_LIT(0.0001273236567353246, 1.2732366e-04) * theta_m + x_s;
+        ctl->zi[0] = FSEA_LIT(1.0000000000000004, 1.0) * x_l_;
+        ctl->zi[1] = FSEA_LIT(0.0, 0.0);
+        ctl->zc[0] = FSEA_LIT(5.2096862646443, 5.2096863) * x_s;
+        ctl->zc[1] = FSEA_LIT(0.0, 0.0);
+        ctl->zc[2] = FSEA_LIT(0.0, 0.0);
+        ctl->zc[3] = FSEA_LIT(5.2096862646439694, 5.2096863) * x_s;
+        ctl->zc[4] = FSEA_LIT(0.0, 0.0);
+        ctl->zc[5] = FSEA_LIT(0.0, 0.0);
+        ctl->zc[6] = FSEA_LIT(0.0, 0.0);
+        (void)x_l_;
+    }
+}
+
 /* One sample: ref (torque in OPEN mode, spring-force reference offset otherwise)
  * and the samples y[k]; returns the command tau_m[k] [N*m]. */
 static inline fsea_real fsea_ctl_step(fsea_ctl_t *ctl, fsea_real ref, fsea_real theta_m, fsea_real x_s)
 {
-    if (!(FSEA_FINITE(ref) && FSEA_FINITE(theta_m) && FSEA_FINITE(x_s))) {
-        ctl->status |= FSEA_CTL_STATUS_INVALID;
+    if (!(FSEA_FINITE(ref) && theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
+        ctl->status |= (FSEA_FINITE(ref) && FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_CTL_STATUS_RANGE : FSEA_CTL_STATUS_INVALID;
         return ctl->tau;
     }
     if (ctl->mode == FSEA_CTL_OPEN) {
         ctl->tau = ref;
         return ref;
+    }
+    if (!(ref <= FSEA_CTL_REF_LIMIT && ref >= -FSEA_CTL_REF_LIMIT)) {
+        ctl->status |= FSEA_CTL_STATUS_RANGE;
+        return ctl->tau;
     }
     {
         const fsea_real x_l_ = FSEA_LIT(0.0001273236567353246, 1.2732366e-04) * theta_m + x_s;
@@ -153,6 +199,13 @@ static inline fsea_real fsea_ctl_step(fsea_ctl_t *ctl, fsea_real ref, fsea_real 
         const fsea_real c4_ = -FSEA_LIT(23.160152553567272, 2.3160152e+01) * ctl->zc[3] + FSEA_LIT(0.707210875774714, 7.072109e-01) * ctl->zc[4] - FSEA_LIT(1.167420380072641e-14, 1.1674204e-14) * theta_m + FSEA_LIT(120.65712864537791, 1.2065713e+02) * x_s;
         const fsea_real c5_ = FSEA_LIT(7.050557410335987e-05, 7.050557e-05) * ctl->zc[0] + FSEA_LIT(1.1996262187289465e-06, 1.1996262e-06) * ctl->zc[1] + FSEA_LIT(5.1574262116240325e-05, 5.157426e-05) * ctl->zc[2] - FSEA_LIT(7.050557410335987e-05, 7.050557e-05) * ctl->zc[3] - FSEA_LIT(1.1996262187289465e-06, 1.1996262e-06) * ctl->zc[4] + ctl->zc[5] + FSEA_LIT(0.0008585766293158275, 8.585766e-04) * ctl->zc[6] - FSEA_LIT(3.817371249716673e-08, 3.8173713e-08) * F_r_ - FSEA_LIT(5.220769218917154e-19, 5.220769e-19) * theta_m + FSEA_LIT(0.0053958542614745185, 5.3958544e-03) * x_s;
         const fsea_real c6_ = FSEA_LIT(0.14101114820671973, 1.4101115e-01) * ctl->zc[0] + FSEA_LIT(0.002399252437457893, 2.3992525e-03) * ctl->zc[1] + FSEA_LIT(0.10314852423248065, 1.0314853e-01) * ctl->zc[2] - FSEA_LIT(0.14101114820671973, 1.4101115e-01) * ctl->zc[3] - FSEA_LIT(0.002399252437457893, 2.3992525e-03) * ctl->zc[4] + FSEA_LIT(0.7171532586316551, 7.1715325e-01) * ctl->zc[6] - FSEA_LIT(7.634742499433346e-05, 7.634742e-05) * F_r_ - FSEA_LIT(1.0441538437834309e-15, 1.0441538e-15) * theta_m + FSEA_LIT(10.791708522949037, 1.0791709e+01) * x_s;
+        /* one test: the sum is finite only if every term is (an overflow fails too) */
+        const fsea_real all_ = tau_ + i0_ + i1_ + c0_ + c1_ + c2_ + c3_ + c4_ + c5_ + c6_;
+        if (!FSEA_FINITE(all_)) {
+            ctl->status |= FSEA_CTL_STATUS_STATE;
+            fsea_ctl_rest_from(ctl, theta_m, x_s);
+            return ctl->tau;
+        }
         ctl->zi[0] = i0_;
         ctl->zi[1] = i1_;
         ctl->zc[0] = c0_;

@@ -13,16 +13,30 @@ Inner loop (state ``zc``): feedforward, PD feedback and disturbance observer on 
 nominal model P_n, K_n = -402.6576425152598 N/(N m), w_n = 13.10787397686307 Hz, zeta_n = 0.06110823284691106;
 inputs [F_s^r, theta_m, x_s], output tau_m. Modes: ``open`` (the command is
 ``ref``), ``zero-force`` (F_s^r = ref) and ``impedance`` (the gains of the constructor).
+
+Faults set bits of ``status`` until the next reset: STATUS_INVALID (a non-finite
+ref or sample) and STATUS_RANGE (a sample beyond its sensor's limit, LIMITS,
+or, but in open mode, a ref beyond REF_LIMIT, the largest force the sensors
+can show) keep the state and return the last command; STATUS_STATE (the state or the
+command became non-finite) restarts at rest at the current samples
+(``rest_from``) and returns the last command. As the header does.
 """
 
 import numpy as np
 
 __all__ = ["TS", "MEASURED", "IMPEDANCES", "C_LOAD", "C_FORCE", "IMP_A", "IMP_B", "IMP_C",
-           "IMP_D", "LOOP_A", "LOOP_B", "LOOP_C", "LOOP_D", "STATUS_INVALID", "Controller"]
+           "IMP_D", "LOOP_A", "LOOP_B", "LOOP_C", "LOOP_D", "LIMITS", "REF_LIMIT", "REST_IMP", "REST_LOOP", "STATUS_INVALID", "STATUS_RANGE",
+           "STATUS_STATE", "Controller"]
 
 TS = 0.001
 MEASURED = ("theta_m", "x_s", )
 STATUS_INVALID = 1
+STATUS_RANGE = 4
+STATUS_STATE = 8
+#: the largest |sample| each sensor reports, in MEASURED order
+LIMITS = np.array([674651.8852261009, 2621.44, ])
+#: the largest |ref| accepted but in open mode (N): |F_s| at the sensor limits
+REF_LIMIT = 370540544.00000924
 
 #: The paper's impedances (M_g kg, B_g N s/m, K_g N/m).
 IMPEDANCES = {
@@ -75,6 +89,24 @@ LOOP_C = np.array([
 LOOP_D = np.array([
     [-0.0894411183500548, -1.2232277319690867e-12, 12642.502078780248],
 ])
+#: at rest for constant samples y: zi = REST_IMP * (C_LOAD @ y), zc = REST_LOOP @ y
+REST_IMP = np.array([1.0000000000000004, 0.0])
+REST_LOOP = np.array([
+    [0.0, 5.2096862646443],
+    [0.0, 0.0],
+    [0.0, 0.0],
+    [0.0, 5.2096862646439694],
+    [0.0, 0.0],
+    [0.0, 0.0],
+    [0.0, 0.0],
+])
+
+
+def _rejected(ref, y):
+    """0 for a finite ref and samples within their limits, else the status flag."""
+    if np.isfinite(ref) and np.all(np.abs(y) <= LIMITS):   # False for NaN too
+        return 0
+    return STATUS_RANGE if np.isfinite(ref) and np.all(np.isfinite(y)) else STATUS_INVALID
 
 
 class Controller:
@@ -94,21 +126,41 @@ class Controller:
         self.tau = 0.0
         self.status = 0
 
+    def rest_from(self, theta_m, x_s):
+        """Put the filters at rest at the samples (mode, gains, command and status
+        kept); samples not finite or beyond their limits change only the status."""
+        y = np.array([theta_m, x_s], dtype=float)
+        flag = _rejected(0.0, y)
+        if flag:
+            self.status |= flag
+            return
+        self.zi = REST_IMP * float(C_LOAD @ y)
+        self.zc = REST_LOOP @ y
+
     def step(self, ref, theta_m, x_s):
         """The command at k from ``ref`` and the samples at k."""
         y = np.array([theta_m, x_s], dtype=float)
-        if not (np.isfinite(ref) and np.all(np.isfinite(y))):
-            self.status |= STATUS_INVALID
+        flag = _rejected(ref, y)
+        if flag:
+            self.status |= flag
             return self.tau
         if self.mode == "open":
             self.tau = float(ref)
+            return self.tau
+        if not abs(ref) <= REF_LIMIT:
+            self.status |= STATUS_RANGE
             return self.tau
         x_l = C_LOAD @ y
         d = IMP_C @ self.zi + IMP_D[:, 0] * x_l
         F_r = ref + self.gains @ d
         u = np.concatenate([[F_r], y])
-        tau = float(LOOP_C[0] @ self.zc + LOOP_D[0] @ u)
-        self.zi = IMP_A @ self.zi + IMP_B[:, 0] * x_l
-        self.zc = LOOP_A @ self.zc + LOOP_B @ u
-        self.tau = tau
+        with np.errstate(all="ignore"):   # an absurd ref may overflow: caught below
+            tau = float(LOOP_C[0] @ self.zc + LOOP_D[0] @ u)
+            zi = IMP_A @ self.zi + IMP_B[:, 0] * x_l
+            zc = LOOP_A @ self.zc + LOOP_B @ u
+        if not (np.isfinite(tau) and np.all(np.isfinite(zi)) and np.all(np.isfinite(zc))):
+            self.status |= STATUS_STATE
+            self.rest_from(*y)
+            return self.tau
+        self.zi, self.zc, self.tau = zi, zc, tau
         return tau

@@ -25,17 +25,31 @@
  * Use:
  *   #define FSEA_REAL float      (optional, before the include: float or double, default double)
  *   #include "fsea_observer.h"
- *   fsea_kf_t kf;   fsea_kf_init(&kf);
- *   fsea_efo_t efo; fsea_efo_init(&efo);
+ *   fsea_kf_t kf;   fsea_kf_init_from(&kf, theta_m, x_s);   (or fsea_kf_init(&kf): from zero)
+ *   fsea_efo_t efo; fsea_efo_init_from(&efo, theta_m, x_s);   (or fsea_efo_init(&efo))
  *   every 0.001 s, with the samples of this period and the input held over it:
  *     F_kf  = fsea_kf_step(&kf, tau_m, theta_m, x_s);
  *     F_efo = fsea_efo_step(&efo, theta_m, x_s);
  *   (fsea_kf_update then fsea_kf_predict is the same filter in two calls.)
  *
- * Non-finite values: a NaN or infinite measurement skips the correction (the
- * estimate is the prediction; the EFO holds its last estimate) and sets
- * FSEA_STATUS_MEASUREMENT; a non-finite input is replaced by 0 and sets
- * FSEA_STATUS_INPUT. Flags stay set until the next init.
+ * init_from starts at rest at the first samples (the filters' fixed point for
+ * constant samples and zero input), so a boot at any position gives no
+ * spurious force; init starts from zero.
+ *
+ * Faults (status flags, they stay set until the next init or init_from):
+ *   FSEA_STATUS_MEASUREMENT  a NaN or infinite sample;
+ *   FSEA_STATUS_RANGE        a finite sample beyond its sensor's limit
+ *                            (FSEA_LIMIT_THETA_M, FSEA_LIMIT_X_S);
+ *     either way the correction is skipped: the KF estimate is the prediction,
+ *     the EFO holds its last estimate;
+ *   FSEA_STATUS_INPUT        a non-finite input: replaced by 0;
+ *   FSEA_STATUS_STATE        the state left its bounds or became non-finite:
+ *     the KF restarts at rest at its filtered samples C x[k|k] (in predict),
+ *     the EFO at the current samples (returning the estimate there). The
+ *     bounds are 8 times the largest
+ *     state that samples within their limits can reach, so only a fault
+ *     (an absurd input, a corrupted state) trips them.
+ * The outputs are finite whatever the arguments.
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++ (with ASan and UBSan too),
@@ -72,6 +86,9 @@ typedef FSEA_REAL fsea_real;
 #endif
 /* true for finite values, false for NaN and infinities (IEEE arithmetic) */
 #define FSEA_FINITE(v) ((v) - (v) == (v) - (v))
+/* the largest |value| each sensor reports; a sample beyond it is a measurement fault */
+#define FSEA_LIMIT_THETA_M FSEA_LIT(674651.8852261009, 6.746519e+05)  /* theta_m [rad] */
+#define FSEA_LIMIT_X_S FSEA_LIT(2621.44, 2.62144e+03)  /* x_s [m] */
 #endif
 
 #define FSEA_TS 0.001  /* sample time, s */
@@ -83,6 +100,8 @@ typedef FSEA_REAL fsea_real;
 #define FSEA_X_F_EXT 4
 #define FSEA_STATUS_MEASUREMENT 1u
 #define FSEA_STATUS_INPUT 2u
+#define FSEA_STATUS_RANGE 4u
+#define FSEA_STATUS_STATE 8u
 
 /* Kalman filter. Between calls x holds x[k|k-1]; after update, x[k|k]. */
 typedef struct {
@@ -100,11 +119,28 @@ static inline void fsea_kf_init(fsea_kf_t *kf)
     kf->status = 0u;
 }
 
+/* Start at rest at the samples y: x[k|k-1] is the filter's fixed point for
+ * constant y and zero input, so the next steps see no transient. Samples that
+ * are not finite or beyond their limits start from zero, with the flag set. */
+static inline void fsea_kf_init_from(fsea_kf_t *kf, fsea_real theta_m, fsea_real x_s)
+{
+    fsea_kf_init(kf);
+    if (!(theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
+        kf->status = (FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_STATUS_RANGE : FSEA_STATUS_MEASUREMENT;
+        return;
+    }
+    kf->x[0] = FSEA_LIT(0.9999999999999999, 1.0) * theta_m + FSEA_LIT(2.6047521935136255, 2.6047523) * x_s;
+    kf->x[1] = FSEA_LIT(0.00012732365673542143, 1.2732366e-04) * theta_m + FSEA_LIT(1.000006151832304, 1.0000062) * x_s;
+    kf->x[2] = FSEA_LIT(3894.3545822884075, 3.8943545e+03) * x_s;
+    kf->x[3] = FSEA_LIT(0.0061685219151313055, 6.168522e-03) * x_s;
+    kf->x[4] = FSEA_LIT(141376.906645772, 1.413769e+05) * x_s;
+}
+
 /* Correct with the samples y[k]; returns the estimate of F_ext at k. */
 static inline fsea_real fsea_kf_update(fsea_kf_t *kf, fsea_real theta_m, fsea_real x_s)
 {
-    if (!(FSEA_FINITE(theta_m) && FSEA_FINITE(x_s))) {
-        kf->status |= FSEA_STATUS_MEASUREMENT;
+    if (!(theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
+        kf->status |= (FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_STATUS_RANGE : FSEA_STATUS_MEASUREMENT;
         return kf->x[4];
     }
     {
@@ -132,6 +168,13 @@ static inline void fsea_kf_predict(fsea_kf_t *kf, fsea_real tau_m)
         const fsea_real x2_ = (FSEA_LIT(1.7897641598209697, 1.7897642) * kf->x[3] + FSEA_LIT(3.0172607461839895e-05, 3.0172607e-05) * kf->x[4]) + ((FSEA_LIT(155.50665682114672, 1.5550665e+02) * tau_m - FSEA_LIT(0.3557956877819785, 3.5579568e-01) * kf->x[0]) + (FSEA_LIT(2794.4193318396597, 2.7944194e+03) * kf->x[1] + FSEA_LIT(0.9904409529358658, 9.9044096e-01) * kf->x[2]));
         const fsea_real x3_ = (FSEA_LIT(0.9868606053465939, 9.8686063e-01) * kf->x[3] + FSEA_LIT(4.517961480753418e-05, 4.5179615e-05) * kf->x[4]) + ((FSEA_LIT(3.0172607461839895e-05, 3.0172607e-05) * tau_m + FSEA_LIT(0.0008130373733928889, 8.130374e-04) * kf->x[0]) + (-FSEA_LIT(6.385595530627752, 6.3855953) * kf->x[1] + FSEA_LIT(5.20658664675191e-07, 5.2065866e-07) * kf->x[2]));
         const fsea_real x4_ = kf->x[4];
+        if (!(x0_ * x0_ <= FSEA_LIT(308071435264333.8, 3.0807143e+14) && x1_ * x1_ <= FSEA_LIT(2662100109.68663, 2.6621002e+09) && x2_ * x2_ <= FSEA_LIT(1.5271557831959377e+20, 1.5271559e+20) && x3_ * x3_ <= FSEA_LIT(712919483950349.5, 7.129195e+14) && x4_ * x4_ <= FSEA_LIT(1.6704175942120189e+22, 1.6704176e+22))) {
+            /* restart at rest at the filtered samples C x[k|k] (the call reads them first) */
+            const unsigned int status_ = kf->status | FSEA_STATUS_STATE;
+            fsea_kf_init_from(kf, kf->x[0], kf->x[1] - FSEA_LIT(0.00012732365673542143, 1.2732366e-04) * kf->x[0]);
+            kf->status = status_;
+            return;
+        }
         kf->x[0] = x0_;
         kf->x[1] = x1_;
         kf->x[2] = x2_;
@@ -140,25 +183,32 @@ static inline void fsea_kf_predict(fsea_kf_t *kf, fsea_real tau_m)
     }
 }
 
+/* The fused step's slow path, when its one test fails: rejected samples, or
+ * the same filter in two calls, which replace a non-finite input by 0 and
+ * restart a state out of its bounds (a false alarm costs only time). */
+static inline fsea_real fsea_kf_step_fault_(fsea_kf_t *kf, fsea_real tau_m, fsea_real theta_m, fsea_real x_s)
+{
+    fsea_real estimate_;
+    if (!(theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
+        kf->status |= (FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_STATUS_RANGE : FSEA_STATUS_MEASUREMENT;
+        estimate_ = kf->x[4];
+        fsea_kf_predict(kf, tau_m);
+        return estimate_;
+    }
+    estimate_ = fsea_kf_update(kf, theta_m, x_s);
+    fsea_kf_predict(kf, tau_m);
+    /* only a corrupted state gives an estimate out of its bound: the one at rest instead */
+    if (!(estimate_ * estimate_ <= FSEA_LIT(1.6704175942120189e+22, 1.6704176e+22))) {
+        return kf->x[4];
+    }
+    return estimate_;
+}
+
 /* Update with y[k], then predict with u[k]; returns the estimate at k.
  * Fused: x[k+1|k] = Ad x + (Ad M) e + Bd u with e = y - C x. */
 static inline fsea_real fsea_kf_step(fsea_kf_t *kf, fsea_real tau_m, fsea_real theta_m, fsea_real x_s)
 {
     fsea_real estimate_;
-    /* one test on the fast path: v - v is 0 for finite v, NaN otherwise */
-    const fsea_real finite_ = (tau_m - tau_m) + (theta_m - theta_m) + (x_s - x_s);
-    if (!FSEA_FINITE(finite_)) {
-        if (!(FSEA_FINITE(theta_m) && FSEA_FINITE(x_s))) {
-            kf->status |= FSEA_STATUS_MEASUREMENT;
-            estimate_ = kf->x[4];
-            fsea_kf_predict(kf, tau_m);
-            return estimate_;
-        }
-        if (!FSEA_FINITE(tau_m)) {
-            kf->status |= FSEA_STATUS_INPUT;
-            tau_m = FSEA_LIT(0.0, 0.0);
-        }
-    }
     {
         const fsea_real e0_ = theta_m - (kf->x[0]);
         const fsea_real e1_ = x_s - (kf->x[1] - FSEA_LIT(0.00012732365673542143, 1.2732366e-04) * kf->x[0]);
@@ -168,6 +218,12 @@ static inline fsea_real fsea_kf_step(fsea_kf_t *kf, fsea_real tau_m, fsea_real t
         const fsea_real x3_ = ((FSEA_LIT(3.0172607461839895e-05, 3.0172607e-05) * tau_m + FSEA_LIT(0.0008130373733928889, 8.130374e-04) * kf->x[0]) + (-FSEA_LIT(6.385595530627752, 6.3855953) * kf->x[1] + FSEA_LIT(5.20658664675191e-07, 5.2065866e-07) * kf->x[2])) + ((FSEA_LIT(0.9868606053465939, 9.8686063e-01) * kf->x[3] + FSEA_LIT(4.517961480753418e-05, 4.5179615e-05) * kf->x[4]) + (FSEA_LIT(0.04914730959658471, 4.9147308e-02) * e0_ + FSEA_LIT(375.52941988133665, 3.7552942e+02) * e1_));
         const fsea_real x4_ = FSEA_LIT(1727259.2441850922, 1.7272592e+06) * e1_ + (kf->x[4] + FSEA_LIT(215.84156958110665, 2.1584157e+02) * e0_);
         estimate_ = x4_;  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
+        /* one test on the fast path, after the step: every sample within its limit
+         * and every new state within its bound (a non-finite input leaves NaN
+         * in the new state); the slow path tests each on its own */
+        if (!(FSEA_FINITE(theta_m * FSEA_LIT(2.6646233031126e+302, 5.043821e+32) + x_s * FSEA_LIT(6.85765508599211e+304, 1.2980741e+35) + x0_ * FSEA_LIT(1.0242119625074796e+301, 1.9387138e+31) + x1_ * FSEA_LIT(3.484202341333742e+303, 6.595189e+33) + x2_ * FSEA_LIT(1.4547015090255306e+298, 2.7535803e+28) + x3_ * FSEA_LIT(6.73279386220685e+300, 1.2744393e+31) + x4_ * FSEA_LIT(1.3909228190073117e+297, 2.6328548e+27)))) {
+            return fsea_kf_step_fault_(kf, tau_m, theta_m, x_s);
+        }
         kf->x[0] = x0_;
         kf->x[1] = x1_;
         kf->x[2] = x2_;
@@ -194,25 +250,68 @@ static inline void fsea_efo_init(fsea_efo_t *efo)
     efo->status = 0u;
 }
 
+/* Start at rest at the samples y: every Q filter at its constant signal, the
+ * estimate the static one. Samples that are not finite or beyond their limits
+ * start from zero, with the flag set. */
+static inline void fsea_efo_init_from(fsea_efo_t *efo, fsea_real theta_m, fsea_real x_s)
+{
+    fsea_efo_init(efo);
+    if (!(theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
+        efo->status = (FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_STATUS_RANGE : FSEA_STATUS_MEASUREMENT;
+        return;
+    }
+    efo->xi[0][0] = FSEA_LIT(0.9999999999999993, 1.0) * theta_m;
+    efo->xi[1][0] = FSEA_LIT(0.9999999999999993, 1.0) * x_s;
+    efo->estimate[0] = FSEA_LIT(141350.00000000023, 1.4135e+05) * x_s;
+}/* The EFO step's slow path, when its one test fails: every sample and state
+ * tested on its own; rejected samples, or a restart at rest at the samples
+ * when a state left its bounds (a false alarm costs only time). */
+static inline fsea_real fsea_efo_step_fault_(fsea_efo_t *efo, fsea_real theta_m, fsea_real x_s)
+{
+    if (!(theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
+        efo->status |= (FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_STATUS_RANGE : FSEA_STATUS_MEASUREMENT;
+        return efo->estimate[0];
+    }
+    {
+        const fsea_real estimate0_ = (-FSEA_LIT(0.7643172786042255, 7.643173e-01) * efo->xi[0][1] + (FSEA_LIT(59.68549028735015, 5.968549e+01) * theta_m - FSEA_LIT(59.68549028736383, 5.968549e+01) * efo->xi[0][0])) + (-FSEA_LIT(5924.998071351941, 5.924998e+03) * efo->xi[1][1] + (FSEA_LIT(469731.5082580884, 4.697315e+05) * x_s - FSEA_LIT(328381.5082580884, 3.283815e+05) * efo->xi[1][0]));
+        const fsea_real n0_0_ = FSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[0][1] + (FSEA_LIT(0.010605652504914027, 1.0605653e-02) * theta_m + FSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[0][0]);
+        const fsea_real n0_1_ = FSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[0][1] + (FSEA_LIT(21.211305009828294, 2.1211306e+01) * theta_m - FSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[0][0]);
+        const fsea_real n1_0_ = FSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[1][1] + (FSEA_LIT(0.010605652504914027, 1.0605653e-02) * x_s + FSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[1][0]);
+        const fsea_real n1_1_ = FSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[1][1] + (FSEA_LIT(21.211305009828294, 2.1211306e+01) * x_s - FSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[1][0]);
+        if (!(n0_0_ * n0_0_ <= FSEA_LIT(29129930639304.13, 2.912993e+13) && n0_1_ * n0_1_ <= FSEA_LIT(3.9105751480082214e+17, 3.9105753e+17) && n1_0_ * n1_0_ <= FSEA_LIT(439804651.1103953, 4.3980464e+08) && n1_1_ * n1_1_ <= FSEA_LIT(5904199223496.068, 5.904199e+12))) {
+            const unsigned int status_ = efo->status | FSEA_STATUS_STATE;
+            fsea_efo_init_from(efo, theta_m, x_s);
+            efo->status = status_;
+            return efo->estimate[0];
+        }
+        efo->estimate[0] = estimate0_;
+        efo->xi[0][0] = n0_0_;
+        efo->xi[0][1] = n0_1_;
+        efo->xi[1][0] = n1_0_;
+        efo->xi[1][1] = n1_1_;
+    }
+    return efo->estimate[0];
+}
+
 /* Returns the estimate of F_ext at k from the samples y[k]. */
 static inline fsea_real fsea_efo_step(fsea_efo_t *efo, fsea_real theta_m, fsea_real x_s)
 {
-    if (!(FSEA_FINITE(theta_m) && FSEA_FINITE(x_s))) {
-        efo->status |= FSEA_STATUS_MEASUREMENT;
-        return efo->estimate[0];
-    }
-    efo->estimate[0] = (-FSEA_LIT(0.7643172786042255, 7.643173e-01) * efo->xi[0][1] + (FSEA_LIT(59.68549028735015, 5.968549e+01) * theta_m - FSEA_LIT(59.68549028736383, 5.968549e+01) * efo->xi[0][0])) + (-FSEA_LIT(5924.998071351941, 5.924998e+03) * efo->xi[1][1] + (FSEA_LIT(469731.5082580884, 4.697315e+05) * x_s - FSEA_LIT(328381.5082580884, 3.283815e+05) * efo->xi[1][0]));
     {
-        const fsea_real n0_ = FSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[0][1] + (FSEA_LIT(0.010605652504914027, 1.0605653e-02) * theta_m + FSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[0][0]);
-        const fsea_real n1_ = FSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[0][1] + (FSEA_LIT(21.211305009828294, 2.1211306e+01) * theta_m - FSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[0][0]);
-        efo->xi[0][0] = n0_;
-        efo->xi[0][1] = n1_;
-    }
-    {
-        const fsea_real n0_ = FSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[1][1] + (FSEA_LIT(0.010605652504914027, 1.0605653e-02) * x_s + FSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[1][0]);
-        const fsea_real n1_ = FSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[1][1] + (FSEA_LIT(21.211305009828294, 2.1211306e+01) * x_s - FSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[1][0]);
-        efo->xi[1][0] = n0_;
-        efo->xi[1][1] = n1_;
+        const fsea_real estimate0_ = (-FSEA_LIT(0.7643172786042255, 7.643173e-01) * efo->xi[0][1] + (FSEA_LIT(59.68549028735015, 5.968549e+01) * theta_m - FSEA_LIT(59.68549028736383, 5.968549e+01) * efo->xi[0][0])) + (-FSEA_LIT(5924.998071351941, 5.924998e+03) * efo->xi[1][1] + (FSEA_LIT(469731.5082580884, 4.697315e+05) * x_s - FSEA_LIT(328381.5082580884, 3.283815e+05) * efo->xi[1][0]));
+        const fsea_real n0_0_ = FSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[0][1] + (FSEA_LIT(0.010605652504914027, 1.0605653e-02) * theta_m + FSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[0][0]);
+        const fsea_real n0_1_ = FSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[0][1] + (FSEA_LIT(21.211305009828294, 2.1211306e+01) * theta_m - FSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[0][0]);
+        const fsea_real n1_0_ = FSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[1][1] + (FSEA_LIT(0.010605652504914027, 1.0605653e-02) * x_s + FSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[1][0]);
+        const fsea_real n1_1_ = FSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[1][1] + (FSEA_LIT(21.211305009828294, 2.1211306e+01) * x_s - FSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[1][0]);
+        /* one test on the fast path: every sample within its limit and every
+         * new filter state within its bound; the slow path tests each on its own */
+        if (!(FSEA_FINITE(theta_m * FSEA_LIT(2.6646233031126e+302, 5.043821e+32) + x_s * FSEA_LIT(6.85765508599211e+304, 1.2980741e+35) + n0_0_ * FSEA_LIT(3.3307791288907685e+301, 6.3047764e+31) + n0_1_ * FSEA_LIT(2.8747179577546977e+299, 5.441506e+29) + n1_0_ * FSEA_LIT(8.572068857490184e+303, 1.6225926e+34) + n1_1_ * FSEA_LIT(7.398353155870566e+301, 1.400422e+32)))) {
+            return fsea_efo_step_fault_(efo, theta_m, x_s);
+        }
+        efo->estimate[0] = estimate0_;
+        efo->xi[0][0] = n0_0_;
+        efo->xi[0][1] = n0_1_;
+        efo->xi[1][0] = n1_0_;
+        efo->xi[1][1] = n1_1_;
     }
     return efo->estimate[0];
 }

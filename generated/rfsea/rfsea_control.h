@@ -38,8 +38,19 @@
  *   every 0.001 s, with the samples of this period:
  *     tau_m = rfsea_ctl_step(&ctl, ref, theta_m, x_s);   (hold it over the period)
  *
- * Non-finite ref or measurement: the state is kept, the last command is
- * returned and RFSEA_CTL_STATUS_INVALID is set until the next init.
+ *   rfsea_ctl_rest_from(&ctl, theta_m, x_s);   (optional, after init: start at rest at the samples)
+ *
+ * Faults (status flags, they stay set until the next init):
+ *   RFSEA_CTL_STATUS_INVALID  a non-finite ref or sample;
+ *   RFSEA_CTL_STATUS_RANGE    a finite sample beyond its sensor's limit
+ *                            (RFSEA_LIMIT_THETA_M, RFSEA_LIMIT_X_S),
+ *                            or (but in OPEN mode) a ref beyond RFSEA_CTL_REF_LIMIT,
+ *                            the largest force the sensors can show;
+ *     either way the state is kept and the last command is returned;
+ *   RFSEA_CTL_STATUS_STATE    the state or the command became non-finite (an
+ *     absurd ref): the controller restarts at rest at the current samples
+ *     (rfsea_ctl_rest_from) and returns the last command.
+ * The command is finite whatever the arguments.
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++, in double and float.
@@ -72,6 +83,9 @@ typedef RFSEA_REAL rfsea_real;
 #endif
 /* true for finite values, false for NaN and infinities (IEEE arithmetic) */
 #define RFSEA_FINITE(v) ((v) - (v) == (v) - (v))
+/* the largest |value| each sensor reports; a sample beyond it is a measurement fault */
+#define RFSEA_LIMIT_THETA_M RFSEA_LIT(674651.8852261009, 6.746519e+05)  /* theta_m [rad] */
+#define RFSEA_LIMIT_X_S RFSEA_LIT(2621.44, 2.62144e+03)  /* x_s [m] */
 #endif
 
 #define RFSEA_CTL_OPEN 0u
@@ -79,6 +93,9 @@ typedef RFSEA_REAL rfsea_real;
 #define RFSEA_CTL_IMPEDANCE 2u
 #define RFSEA_CTL_STATUS_INVALID 1u
 #define RFSEA_CTL_STATUS_MODE 2u
+#define RFSEA_CTL_STATUS_RANGE 4u
+#define RFSEA_CTL_STATUS_STATE 8u
+#define RFSEA_CTL_REF_LIMIT RFSEA_LIT(370540544.0, 3.7054054e+08)  /* N: |141350.0*x_s| at the sensor limits */
 #define RFSEA_CTL_LOW_M_G RFSEA_LIT(100.0, 100.0)
 #define RFSEA_CTL_LOW_B_G RFSEA_LIT(700.0, 700.0)
 #define RFSEA_CTL_LOW_K_G RFSEA_LIT(2000.0, 2000.0)
@@ -125,17 +142,46 @@ static inline void rfsea_ctl_init(rfsea_ctl_t *ctl, unsigned int mode, rfsea_rea
     }
 }
 
+/* Put the filters at rest at the samples y (mode, gains, command and status
+ * kept): the differentiator at the load position, the force loop at its rest
+ * with the measured force as reference. Samples that are not finite or beyond
+ * their limits change nothing but the status. */
+static inline void rfsea_ctl_rest_from(rfsea_ctl_t *ctl, rfsea_real theta_m, rfsea_real x_s)
+{
+    if (!(theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
+        ctl->status |= (RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_CTL_STATUS_RANGE : RFSEA_CTL_STATUS_INVALID;
+        return;
+    }
+    {
+        const rfsea_real x_l_ = RFSEA_LIT(0.00012732365673542143, 1.2732366e-04) * theta_m + x_s;
+        ctl->zi[0] = RFSEA_LIT(1.0000000000000004, 1.0) * x_l_;
+        ctl->zi[1] = RFSEA_LIT(0.0, 0.0);
+        ctl->zc[0] = RFSEA_LIT(7.709687749224268, 7.7096877) * x_s;
+        ctl->zc[1] = RFSEA_LIT(0.0, 0.0);
+        ctl->zc[2] = RFSEA_LIT(0.0, 0.0);
+        ctl->zc[3] = RFSEA_LIT(7.709687749224424, 7.7096877) * x_s;
+        ctl->zc[4] = RFSEA_LIT(0.0, 0.0);
+        ctl->zc[5] = RFSEA_LIT(0.0, 0.0);
+        ctl->zc[6] = RFSEA_LIT(0.0, 0.0);
+        (void)x_l_;
+    }
+}
+
 /* One sample: ref (torque in OPEN mode, spring-force reference offset otherwise)
  * and the samples y[k]; returns the command tau_m[k] [N*m]. */
 static inline rfsea_real rfsea_ctl_step(rfsea_ctl_t *ctl, rfsea_real ref, rfsea_real theta_m, rfsea_real x_s)
 {
-    if (!(RFSEA_FINITE(ref) && RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s))) {
-        ctl->status |= RFSEA_CTL_STATUS_INVALID;
+    if (!(RFSEA_FINITE(ref) && theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
+        ctl->status |= (RFSEA_FINITE(ref) && RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_CTL_STATUS_RANGE : RFSEA_CTL_STATUS_INVALID;
         return ctl->tau;
     }
     if (ctl->mode == RFSEA_CTL_OPEN) {
         ctl->tau = ref;
         return ref;
+    }
+    if (!(ref <= RFSEA_CTL_REF_LIMIT && ref >= -RFSEA_CTL_REF_LIMIT)) {
+        ctl->status |= RFSEA_CTL_STATUS_RANGE;
+        return ctl->tau;
     }
     {
         const rfsea_real x_l_ = RFSEA_LIT(0.00012732365673542143, 1.2732366e-04) * theta_m + x_s;
@@ -153,6 +199,13 @@ static inline rfsea_real rfsea_ctl_step(rfsea_ctl_t *ctl, rfsea_real ref, rfsea_
         const rfsea_real c4_ = -RFSEA_LIT(16.082707475046515, 1.6082708e+01) * ctl->zc[3] + RFSEA_LIT(0.7544061237315439, 7.544061e-01) * ctl->zc[4] + RFSEA_LIT(123.99265279472687, 1.2399265e+02) * x_s;
         const rfsea_real c5_ = RFSEA_LIT(5.0716632792436614e-05, 5.0716633e-05) * ctl->zc[0] + RFSEA_LIT(1.029548035353953e-06, 1.029548e-06) * ctl->zc[1] + RFSEA_LIT(4.6999206048655983e-05, 4.6999205e-05) * ctl->zc[2] - RFSEA_LIT(5.0716632792436614e-05, 5.0716633e-05) * ctl->zc[3] - RFSEA_LIT(1.029548035353953e-06, 1.029548e-06) * ctl->zc[4] + ctl->zc[5] + RFSEA_LIT(0.0008807442498986343, 8.8074425e-04) * ctl->zc[6] - RFSEA_LIT(4.185145929738426e-08, 4.185146e-08) * F_r_ + RFSEA_LIT(0.005915703771685265, 5.9157037e-03) * x_s;
         const rfsea_real c6_ = RFSEA_LIT(0.10143326558487323, 1.0143326e-01) * ctl->zc[0] + RFSEA_LIT(0.002059096070707906, 2.059096e-03) * ctl->zc[1] + RFSEA_LIT(0.09399841209731197, 9.399841e-02) * ctl->zc[2] - RFSEA_LIT(0.10143326558487323, 1.0143326e-01) * ctl->zc[3] - RFSEA_LIT(0.002059096070707906, 2.059096e-03) * ctl->zc[4] + RFSEA_LIT(0.7614884997972684, 7.614885e-01) * ctl->zc[6] - RFSEA_LIT(8.370291859476852e-05, 8.370292e-05) * F_r_ + RFSEA_LIT(11.83140754337053, 1.1831408e+01) * x_s;
+        /* one test: the sum is finite only if every term is (an overflow fails too) */
+        const rfsea_real all_ = tau_ + i0_ + i1_ + c0_ + c1_ + c2_ + c3_ + c4_ + c5_ + c6_;
+        if (!RFSEA_FINITE(all_)) {
+            ctl->status |= RFSEA_CTL_STATUS_STATE;
+            rfsea_ctl_rest_from(ctl, theta_m, x_s);
+            return ctl->tau;
+        }
         ctl->zi[0] = i0_;
         ctl->zi[1] = i1_;
         ctl->zc[0] = c0_;

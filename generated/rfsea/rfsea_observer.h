@@ -25,17 +25,31 @@
  * Use:
  *   #define RFSEA_REAL float      (optional, before the include: float or double, default double)
  *   #include "rfsea_observer.h"
- *   rfsea_kf_t kf;   rfsea_kf_init(&kf);
- *   rfsea_efo_t efo; rfsea_efo_init(&efo);
+ *   rfsea_kf_t kf;   rfsea_kf_init_from(&kf, theta_m, x_s);   (or rfsea_kf_init(&kf): from zero)
+ *   rfsea_efo_t efo; rfsea_efo_init_from(&efo, theta_m, x_s);   (or rfsea_efo_init(&efo))
  *   every 0.001 s, with the samples of this period and the input held over it:
  *     F_kf  = rfsea_kf_step(&kf, tau_m, theta_m, x_s);
  *     F_efo = rfsea_efo_step(&efo, theta_m, x_s);
  *   (rfsea_kf_update then rfsea_kf_predict is the same filter in two calls.)
  *
- * Non-finite values: a NaN or infinite measurement skips the correction (the
- * estimate is the prediction; the EFO holds its last estimate) and sets
- * RFSEA_STATUS_MEASUREMENT; a non-finite input is replaced by 0 and sets
- * RFSEA_STATUS_INPUT. Flags stay set until the next init.
+ * init_from starts at rest at the first samples (the filters' fixed point for
+ * constant samples and zero input), so a boot at any position gives no
+ * spurious force; init starts from zero.
+ *
+ * Faults (status flags, they stay set until the next init or init_from):
+ *   RFSEA_STATUS_MEASUREMENT  a NaN or infinite sample;
+ *   RFSEA_STATUS_RANGE        a finite sample beyond its sensor's limit
+ *                            (RFSEA_LIMIT_THETA_M, RFSEA_LIMIT_X_S);
+ *     either way the correction is skipped: the KF estimate is the prediction,
+ *     the EFO holds its last estimate;
+ *   RFSEA_STATUS_INPUT        a non-finite input: replaced by 0;
+ *   RFSEA_STATUS_STATE        the state left its bounds or became non-finite:
+ *     the KF restarts at rest at its filtered samples C x[k|k] (in predict),
+ *     the EFO at the current samples (returning the estimate there). The
+ *     bounds are 8 times the largest
+ *     state that samples within their limits can reach, so only a fault
+ *     (an absurd input, a corrupted state) trips them.
+ * The outputs are finite whatever the arguments.
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++ (with ASan and UBSan too),
@@ -72,6 +86,9 @@ typedef RFSEA_REAL rfsea_real;
 #endif
 /* true for finite values, false for NaN and infinities (IEEE arithmetic) */
 #define RFSEA_FINITE(v) ((v) - (v) == (v) - (v))
+/* the largest |value| each sensor reports; a sample beyond it is a measurement fault */
+#define RFSEA_LIMIT_THETA_M RFSEA_LIT(674651.8852261009, 6.746519e+05)  /* theta_m [rad] */
+#define RFSEA_LIMIT_X_S RFSEA_LIT(2621.44, 2.62144e+03)  /* x_s [m] */
 #endif
 
 #define RFSEA_TS 0.001  /* sample time, s */
@@ -83,6 +100,8 @@ typedef RFSEA_REAL rfsea_real;
 #define RFSEA_X_F_EXT 4
 #define RFSEA_STATUS_MEASUREMENT 1u
 #define RFSEA_STATUS_INPUT 2u
+#define RFSEA_STATUS_RANGE 4u
+#define RFSEA_STATUS_STATE 8u
 
 /* Kalman filter. Between calls x holds x[k|k-1]; after update, x[k|k]. */
 typedef struct {
@@ -100,11 +119,28 @@ static inline void rfsea_kf_init(rfsea_kf_t *kf)
     kf->status = 0u;
 }
 
+/* Start at rest at the samples y: x[k|k-1] is the filter's fixed point for
+ * constant y and zero input, so the next steps see no transient. Samples that
+ * are not finite or beyond their limits start from zero, with the flag set. */
+static inline void rfsea_kf_init_from(rfsea_kf_t *kf, rfsea_real theta_m, rfsea_real x_s)
+{
+    rfsea_kf_init(kf);
+    if (!(theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
+        kf->status = (RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_STATUS_RANGE : RFSEA_STATUS_MEASUREMENT;
+        return;
+    }
+    kf->x[0] = theta_m + RFSEA_LIT(2.567899658751937, 2.5678997) * x_s;
+    kf->x[1] = RFSEA_LIT(0.9996551654903024, 9.996552e-01) * x_s;
+    kf->x[2] = RFSEA_LIT(3831.4923383482605, 3.8314924e+03) * x_s;
+    kf->x[3] = -RFSEA_LIT(0.39482250077419, 3.948225e-01) * x_s;
+    kf->x[4] = RFSEA_LIT(140898.47168579113, 1.4089847e+05) * x_s;
+}
+
 /* Correct with the samples y[k]; returns the estimate of F_ext at k. */
 static inline rfsea_real rfsea_kf_update(rfsea_kf_t *kf, rfsea_real theta_m, rfsea_real x_s)
 {
-    if (!(RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s))) {
-        kf->status |= RFSEA_STATUS_MEASUREMENT;
+    if (!(theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
+        kf->status |= (RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_STATUS_RANGE : RFSEA_STATUS_MEASUREMENT;
         return kf->x[4];
     }
     {
@@ -132,6 +168,13 @@ static inline void rfsea_kf_predict(rfsea_kf_t *kf, rfsea_real tau_m)
         const rfsea_real x2_ = (RFSEA_LIT(0.9906736347264647, 9.9067366e-01) * kf->x[2] + RFSEA_LIT(1.0647987923333337, 1.0647988) * kf->x[3]) + (RFSEA_LIT(0.006093568103566889, 6.093568e-03) * kf->x[4] + (RFSEA_LIT(152.85323664721227, 1.5285324e+02) * tau_m + RFSEA_LIT(1889.604247883899, 1.8896042e+03) * kf->x[1]));
         const rfsea_real x3_ = (RFSEA_LIT(2.4195569443660226e-08, 2.419557e-08) * kf->x[2] + RFSEA_LIT(0.9883816185551386, 9.883816e-01) * kf->x[3]) + (RFSEA_LIT(3.054814581648685e-05, 3.0548144e-05) * kf->x[4] + (-RFSEA_LIT(0.01336826493020091, 1.3368265e-02) * tau_m - RFSEA_LIT(4.558571733783779, 4.558572) * kf->x[1]));
         const rfsea_real x4_ = kf->x[4];
+        if (!(x0_ * x0_ <= RFSEA_LIT(317159826056829.56, 3.171598e+14) && x1_ * x1_ <= RFSEA_LIT(2444340801.1342106, 2.4443407e+09) && x2_ * x2_ <= RFSEA_LIT(1.763372187264916e+20, 1.7633721e+20) && x3_ * x3_ <= RFSEA_LIT(545461873677681.44, 5.454619e+14) && x4_ * x4_ <= RFSEA_LIT(2.2014901279283e+22, 2.20149e+22))) {
+            /* restart at rest at the filtered samples C x[k|k] (the call reads them first) */
+            const unsigned int status_ = kf->status | RFSEA_STATUS_STATE;
+            rfsea_kf_init_from(kf, kf->x[0], kf->x[1]);
+            kf->status = status_;
+            return;
+        }
         kf->x[0] = x0_;
         kf->x[1] = x1_;
         kf->x[2] = x2_;
@@ -140,25 +183,32 @@ static inline void rfsea_kf_predict(rfsea_kf_t *kf, rfsea_real tau_m)
     }
 }
 
+/* The fused step's slow path, when its one test fails: rejected samples, or
+ * the same filter in two calls, which replace a non-finite input by 0 and
+ * restart a state out of its bounds (a false alarm costs only time). */
+static inline rfsea_real rfsea_kf_step_fault_(rfsea_kf_t *kf, rfsea_real tau_m, rfsea_real theta_m, rfsea_real x_s)
+{
+    rfsea_real estimate_;
+    if (!(theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
+        kf->status |= (RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_STATUS_RANGE : RFSEA_STATUS_MEASUREMENT;
+        estimate_ = kf->x[4];
+        rfsea_kf_predict(kf, tau_m);
+        return estimate_;
+    }
+    estimate_ = rfsea_kf_update(kf, theta_m, x_s);
+    rfsea_kf_predict(kf, tau_m);
+    /* only a corrupted state gives an estimate out of its bound: the one at rest instead */
+    if (!(estimate_ * estimate_ <= RFSEA_LIT(2.2014901279283e+22, 2.20149e+22))) {
+        return kf->x[4];
+    }
+    return estimate_;
+}
+
 /* Update with y[k], then predict with u[k]; returns the estimate at k.
  * Fused: x[k+1|k] = Ad x + (Ad M) e + Bd u with e = y - C x. */
 static inline rfsea_real rfsea_kf_step(rfsea_kf_t *kf, rfsea_real tau_m, rfsea_real theta_m, rfsea_real x_s)
 {
     rfsea_real estimate_;
-    /* one test on the fast path: v - v is 0 for finite v, NaN otherwise */
-    const rfsea_real finite_ = (tau_m - tau_m) + (theta_m - theta_m) + (x_s - x_s);
-    if (!RFSEA_FINITE(finite_)) {
-        if (!(RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s))) {
-            kf->status |= RFSEA_STATUS_MEASUREMENT;
-            estimate_ = kf->x[4];
-            rfsea_kf_predict(kf, tau_m);
-            return estimate_;
-        }
-        if (!RFSEA_FINITE(tau_m)) {
-            kf->status |= RFSEA_STATUS_INPUT;
-            tau_m = RFSEA_LIT(0.0, 0.0);
-        }
-    }
     {
         const rfsea_real e0_ = theta_m - (kf->x[0]);
         const rfsea_real e1_ = x_s - (kf->x[1]);
@@ -168,6 +218,12 @@ static inline rfsea_real rfsea_kf_step(rfsea_kf_t *kf, rfsea_real tau_m, rfsea_r
         const rfsea_real x3_ = (RFSEA_LIT(301.4342508835922, 3.0143427e+02) * e1_ + (-RFSEA_LIT(0.01336826493020091, 1.3368265e-02) * tau_m - RFSEA_LIT(4.558571733783779, 4.558572) * kf->x[1])) + ((RFSEA_LIT(2.4195569443660226e-08, 2.419557e-08) * kf->x[2] + RFSEA_LIT(0.9883816185551386, 9.883816e-01) * kf->x[3]) + (RFSEA_LIT(3.054814581648685e-05, 3.0548144e-05) * kf->x[4] - RFSEA_LIT(0.05615012502549536, 5.6150123e-02) * e0_));
         const rfsea_real x4_ = RFSEA_LIT(1828486.529235495, 1.8284865e+06) * e1_ + (kf->x[4] + RFSEA_LIT(245.54123586898143, 2.4554123e+02) * e0_);
         estimate_ = x4_;  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
+        /* one test on the fast path, after the step: every sample within its limit
+         * and every new state within its bound (a non-finite input leaves NaN
+         * in the new state); the slow path tests each on its own */
+        if (!(RFSEA_FINITE(theta_m * RFSEA_LIT(2.6646233031126e+302, 5.043821e+32) + x_s * RFSEA_LIT(6.85765508599211e+304, 1.2980741e+35) + x0_ * RFSEA_LIT(1.0094306199127178e+301, 1.9107345e+31) + x1_ * RFSEA_LIT(3.6360904779175324e+303, 6.8826953e+33) + x2_ * RFSEA_LIT(1.3537658880042004e+298, 2.5625209e+28) + x3_ * RFSEA_LIT(7.697210434663065e+300, 1.4569922e+31) + x4_ * RFSEA_LIT(1.2115942086495755e+297, 2.2934065e+27)))) {
+            return rfsea_kf_step_fault_(kf, tau_m, theta_m, x_s);
+        }
         kf->x[0] = x0_;
         kf->x[1] = x1_;
         kf->x[2] = x2_;
@@ -194,25 +250,68 @@ static inline void rfsea_efo_init(rfsea_efo_t *efo)
     efo->status = 0u;
 }
 
+/* Start at rest at the samples y: every Q filter at its constant signal, the
+ * estimate the static one. Samples that are not finite or beyond their limits
+ * start from zero, with the flag set. */
+static inline void rfsea_efo_init_from(rfsea_efo_t *efo, rfsea_real theta_m, rfsea_real x_s)
+{
+    rfsea_efo_init(efo);
+    if (!(theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
+        efo->status = (RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_STATUS_RANGE : RFSEA_STATUS_MEASUREMENT;
+        return;
+    }
+    efo->xi[0][0] = RFSEA_LIT(0.9999999999999993, 1.0) * theta_m;
+    efo->xi[1][0] = RFSEA_LIT(0.9999999999999993, 1.0) * x_s;
+    efo->estimate[0] = RFSEA_LIT(141350.00000000035, 1.4135e+05) * x_s;
+}/* The EFO step's slow path, when its one test fails: every sample and state
+ * tested on its own; rejected samples, or a restart at rest at the samples
+ * when a state left its bounds (a false alarm costs only time). */
+static inline rfsea_real rfsea_efo_step_fault_(rfsea_efo_t *efo, rfsea_real theta_m, rfsea_real x_s)
+{
+    if (!(theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
+        efo->status |= (RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_STATUS_RANGE : RFSEA_STATUS_MEASUREMENT;
+        return efo->estimate[0];
+    }
+    {
+        const rfsea_real estimate0_ = (-RFSEA_LIT(0.7643172786047991, 7.643173e-01) * efo->xi[0][1] + (RFSEA_LIT(59.68549028739562, 5.968549e+01) * theta_m - RFSEA_LIT(59.68549028739562, 5.968549e+01) * efo->xi[0][0])) + (-RFSEA_LIT(8662.988884830105, 8.662989e+03) * efo->xi[1][1] + (RFSEA_LIT(682693.0105567644, 6.82693e+05) * x_s - RFSEA_LIT(541343.0105567644, 5.41343e+05) * efo->xi[1][0]));
+        const rfsea_real n0_0_ = RFSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[0][1] + (RFSEA_LIT(0.010605652504914027, 1.0605653e-02) * theta_m + RFSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[0][0]);
+        const rfsea_real n0_1_ = RFSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[0][1] + (RFSEA_LIT(21.211305009828294, 2.1211306e+01) * theta_m - RFSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[0][0]);
+        const rfsea_real n1_0_ = RFSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[1][1] + (RFSEA_LIT(0.010605652504914027, 1.0605653e-02) * x_s + RFSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[1][0]);
+        const rfsea_real n1_1_ = RFSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[1][1] + (RFSEA_LIT(21.211305009828294, 2.1211306e+01) * x_s - RFSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[1][0]);
+        if (!(n0_0_ * n0_0_ <= RFSEA_LIT(29129930639304.13, 2.912993e+13) && n0_1_ * n0_1_ <= RFSEA_LIT(3.9105751480082214e+17, 3.9105753e+17) && n1_0_ * n1_0_ <= RFSEA_LIT(439804651.1103953, 4.3980464e+08) && n1_1_ * n1_1_ <= RFSEA_LIT(5904199223496.068, 5.904199e+12))) {
+            const unsigned int status_ = efo->status | RFSEA_STATUS_STATE;
+            rfsea_efo_init_from(efo, theta_m, x_s);
+            efo->status = status_;
+            return efo->estimate[0];
+        }
+        efo->estimate[0] = estimate0_;
+        efo->xi[0][0] = n0_0_;
+        efo->xi[0][1] = n0_1_;
+        efo->xi[1][0] = n1_0_;
+        efo->xi[1][1] = n1_1_;
+    }
+    return efo->estimate[0];
+}
+
 /* Returns the estimate of F_ext at k from the samples y[k]. */
 static inline rfsea_real rfsea_efo_step(rfsea_efo_t *efo, rfsea_real theta_m, rfsea_real x_s)
 {
-    if (!(RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s))) {
-        efo->status |= RFSEA_STATUS_MEASUREMENT;
-        return efo->estimate[0];
-    }
-    efo->estimate[0] = (-RFSEA_LIT(0.7643172786047991, 7.643173e-01) * efo->xi[0][1] + (RFSEA_LIT(59.68549028739562, 5.968549e+01) * theta_m - RFSEA_LIT(59.68549028739562, 5.968549e+01) * efo->xi[0][0])) + (-RFSEA_LIT(8662.988884830105, 8.662989e+03) * efo->xi[1][1] + (RFSEA_LIT(682693.0105567644, 6.82693e+05) * x_s - RFSEA_LIT(541343.0105567644, 5.41343e+05) * efo->xi[1][0]));
     {
-        const rfsea_real n0_ = RFSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[0][1] + (RFSEA_LIT(0.010605652504914027, 1.0605653e-02) * theta_m + RFSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[0][0]);
-        const rfsea_real n1_ = RFSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[0][1] + (RFSEA_LIT(21.211305009828294, 2.1211306e+01) * theta_m - RFSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[0][0]);
-        efo->xi[0][0] = n0_;
-        efo->xi[0][1] = n1_;
-    }
-    {
-        const rfsea_real n0_ = RFSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[1][1] + (RFSEA_LIT(0.010605652504914027, 1.0605653e-02) * x_s + RFSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[1][0]);
-        const rfsea_real n1_ = RFSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[1][1] + (RFSEA_LIT(21.211305009828294, 2.1211306e+01) * x_s - RFSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[1][0]);
-        efo->xi[1][0] = n0_;
-        efo->xi[1][1] = n1_;
+        const rfsea_real estimate0_ = (-RFSEA_LIT(0.7643172786047991, 7.643173e-01) * efo->xi[0][1] + (RFSEA_LIT(59.68549028739562, 5.968549e+01) * theta_m - RFSEA_LIT(59.68549028739562, 5.968549e+01) * efo->xi[0][0])) + (-RFSEA_LIT(8662.988884830105, 8.662989e+03) * efo->xi[1][1] + (RFSEA_LIT(682693.0105567644, 6.82693e+05) * x_s - RFSEA_LIT(541343.0105567644, 5.41343e+05) * efo->xi[1][0]));
+        const rfsea_real n0_0_ = RFSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[0][1] + (RFSEA_LIT(0.010605652504914027, 1.0605653e-02) * theta_m + RFSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[0][0]);
+        const rfsea_real n0_1_ = RFSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[0][1] + (RFSEA_LIT(21.211305009828294, 2.1211306e+01) * theta_m - RFSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[0][0]);
+        const rfsea_real n1_0_ = RFSEA_LIT(0.0008596618120777663, 8.596618e-04) * efo->xi[1][1] + (RFSEA_LIT(0.010605652504914027, 1.0605653e-02) * x_s + RFSEA_LIT(0.9893943474950859, 9.8939437e-01) * efo->xi[1][0]);
+        const rfsea_real n1_1_ = RFSEA_LIT(0.7193236241555615, 7.1932364e-01) * efo->xi[1][1] + (RFSEA_LIT(21.211305009828294, 2.1211306e+01) * x_s - RFSEA_LIT(21.211305009828294, 2.1211306e+01) * efo->xi[1][0]);
+        /* one test on the fast path: every sample within its limit and every
+         * new filter state within its bound; the slow path tests each on its own */
+        if (!(RFSEA_FINITE(theta_m * RFSEA_LIT(2.6646233031126e+302, 5.043821e+32) + x_s * RFSEA_LIT(6.85765508599211e+304, 1.2980741e+35) + n0_0_ * RFSEA_LIT(3.3307791288907685e+301, 6.3047764e+31) + n0_1_ * RFSEA_LIT(2.8747179577546977e+299, 5.441506e+29) + n1_0_ * RFSEA_LIT(8.572068857490184e+303, 1.6225926e+34) + n1_1_ * RFSEA_LIT(7.398353155870566e+301, 1.400422e+32)))) {
+            return rfsea_efo_step_fault_(efo, theta_m, x_s);
+        }
+        efo->estimate[0] = estimate0_;
+        efo->xi[0][0] = n0_0_;
+        efo->xi[0][1] = n0_1_;
+        efo->xi[1][0] = n1_0_;
+        efo->xi[1][1] = n1_1_;
     }
     return efo->estimate[0];
 }

@@ -38,8 +38,19 @@
  *   every 0.001 s, with the samples of this period:
  *     tau_m = rfsea_twomass_ctl_step(&ctl, ref, theta_m, x_s);   (hold it over the period)
  *
- * Non-finite ref or measurement: the state is kept, the last command is
- * returned and RFSEA_TWOMASS_CTL_STATUS_INVALID is set until the next init.
+ *   rfsea_twomass_ctl_rest_from(&ctl, theta_m, x_s);   (optional, after init: start at rest at the samples)
+ *
+ * Faults (status flags, they stay set until the next init):
+ *   RFSEA_TWOMASS_CTL_STATUS_INVALID  a non-finite ref or sample;
+ *   RFSEA_TWOMASS_CTL_STATUS_RANGE    a finite sample beyond its sensor's limit
+ *                            (RFSEA_TWOMASS_LIMIT_THETA_M, RFSEA_TWOMASS_LIMIT_X_S),
+ *                            or (but in OPEN mode) a ref beyond RFSEA_TWOMASS_CTL_REF_LIMIT,
+ *                            the largest force the sensors can show;
+ *     either way the state is kept and the last command is returned;
+ *   RFSEA_TWOMASS_CTL_STATUS_STATE    the state or the command became non-finite (an
+ *     absurd ref): the controller restarts at rest at the current samples
+ *     (rfsea_twomass_ctl_rest_from) and returns the last command.
+ * The command is finite whatever the arguments.
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++, in double and float.
@@ -72,6 +83,9 @@ typedef RFSEA_TWOMASS_REAL rfsea_twomass_real;
 #endif
 /* true for finite values, false for NaN and infinities (IEEE arithmetic) */
 #define RFSEA_TWOMASS_FINITE(v) ((v) - (v) == (v) - (v))
+/* the largest |value| each sensor reports; a sample beyond it is a measurement fault */
+#define RFSEA_TWOMASS_LIMIT_THETA_M RFSEA_TWOMASS_LIT(674651.8852261009, 6.746519e+05)  /* theta_m [rad] */
+#define RFSEA_TWOMASS_LIMIT_X_S RFSEA_TWOMASS_LIT(2621.44, 2.62144e+03)  /* x_s [m] */
 #endif
 
 #define RFSEA_TWOMASS_CTL_OPEN 0u
@@ -79,6 +93,9 @@ typedef RFSEA_TWOMASS_REAL rfsea_twomass_real;
 #define RFSEA_TWOMASS_CTL_IMPEDANCE 2u
 #define RFSEA_TWOMASS_CTL_STATUS_INVALID 1u
 #define RFSEA_TWOMASS_CTL_STATUS_MODE 2u
+#define RFSEA_TWOMASS_CTL_STATUS_RANGE 4u
+#define RFSEA_TWOMASS_CTL_STATUS_STATE 8u
+#define RFSEA_TWOMASS_CTL_REF_LIMIT RFSEA_TWOMASS_LIT(370540544.0, 3.7054054e+08)  /* N: |141350.0*x_s| at the sensor limits */
 #define RFSEA_TWOMASS_CTL_LOW_M_G RFSEA_TWOMASS_LIT(100.0, 100.0)
 #define RFSEA_TWOMASS_CTL_LOW_B_G RFSEA_TWOMASS_LIT(700.0, 700.0)
 #define RFSEA_TWOMASS_CTL_LOW_K_G RFSEA_TWOMASS_LIT(2000.0, 2000.0)
@@ -125,17 +142,46 @@ static inline void rfsea_twomass_ctl_init(rfsea_twomass_ctl_t *ctl, unsigned int
     }
 }
 
+/* Put the filters at rest at the samples y (mode, gains, command and status
+ * kept): the differentiator at the load position, the force loop at its rest
+ * with the measured force as reference. Samples that are not finite or beyond
+ * their limits change nothing but the status. */
+static inline void rfsea_twomass_ctl_rest_from(rfsea_twomass_ctl_t *ctl, rfsea_twomass_real theta_m, rfsea_twomass_real x_s)
+{
+    if (!(theta_m <= RFSEA_TWOMASS_LIMIT_THETA_M && theta_m >= -RFSEA_TWOMASS_LIMIT_THETA_M && x_s <= RFSEA_TWOMASS_LIMIT_X_S && x_s >= -RFSEA_TWOMASS_LIMIT_X_S)) {
+        ctl->status |= (RFSEA_TWOMASS_FINITE(theta_m) && RFSEA_TWOMASS_FINITE(x_s)) ? RFSEA_TWOMASS_CTL_STATUS_RANGE : RFSEA_TWOMASS_CTL_STATUS_INVALID;
+        return;
+    }
+    {
+        const rfsea_twomass_real x_l_ = RFSEA_TWOMASS_LIT(0.00012732365673542143, 1.2732366e-04) * theta_m + x_s;
+        ctl->zi[0] = RFSEA_TWOMASS_LIT(1.000000000000005, 1.0) * x_l_;
+        ctl->zi[1] = RFSEA_TWOMASS_LIT(0.0, 0.0);
+        ctl->zc[0] = RFSEA_TWOMASS_LIT(7.8261112160275506, 7.8261113) * x_s;
+        ctl->zc[1] = RFSEA_TWOMASS_LIT(0.0, 0.0);
+        ctl->zc[2] = RFSEA_TWOMASS_LIT(0.0, 0.0);
+        ctl->zc[3] = RFSEA_TWOMASS_LIT(7.826111216027701, 7.8261113) * x_s;
+        ctl->zc[4] = RFSEA_TWOMASS_LIT(0.0, 0.0);
+        ctl->zc[5] = RFSEA_TWOMASS_LIT(0.0, 0.0);
+        ctl->zc[6] = RFSEA_TWOMASS_LIT(0.0, 0.0);
+        (void)x_l_;
+    }
+}
+
 /* One sample: ref (torque in OPEN mode, spring-force reference offset otherwise)
  * and the samples y[k]; returns the command tau_m[k] [N*m]. */
 static inline rfsea_twomass_real rfsea_twomass_ctl_step(rfsea_twomass_ctl_t *ctl, rfsea_twomass_real ref, rfsea_twomass_real theta_m, rfsea_twomass_real x_s)
 {
-    if (!(RFSEA_TWOMASS_FINITE(ref) && RFSEA_TWOMASS_FINITE(theta_m) && RFSEA_TWOMASS_FINITE(x_s))) {
-        ctl->status |= RFSEA_TWOMASS_CTL_STATUS_INVALID;
+    if (!(RFSEA_TWOMASS_FINITE(ref) && theta_m <= RFSEA_TWOMASS_LIMIT_THETA_M && theta_m >= -RFSEA_TWOMASS_LIMIT_THETA_M && x_s <= RFSEA_TWOMASS_LIMIT_X_S && x_s >= -RFSEA_TWOMASS_LIMIT_X_S)) {
+        ctl->status |= (RFSEA_TWOMASS_FINITE(ref) && RFSEA_TWOMASS_FINITE(theta_m) && RFSEA_TWOMASS_FINITE(x_s)) ? RFSEA_TWOMASS_CTL_STATUS_RANGE : RFSEA_TWOMASS_CTL_STATUS_INVALID;
         return ctl->tau;
     }
     if (ctl->mode == RFSEA_TWOMASS_CTL_OPEN) {
         ctl->tau = ref;
         return ref;
+    }
+    if (!(ref <= RFSEA_TWOMASS_CTL_REF_LIMIT && ref >= -RFSEA_TWOMASS_CTL_REF_LIMIT)) {
+        ctl->status |= RFSEA_TWOMASS_CTL_STATUS_RANGE;
+        return ctl->tau;
     }
     {
         const rfsea_twomass_real x_l_ = RFSEA_TWOMASS_LIT(0.00012732365673542143, 1.2732366e-04) * theta_m + x_s;
@@ -153,6 +199,13 @@ static inline rfsea_twomass_real rfsea_twomass_ctl_step(rfsea_twomass_ctl_t *ctl
         const rfsea_twomass_real c4_ = -RFSEA_TWOMASS_LIT(15.85846811577865, 1.5858468e+01) * ctl->zc[3] + RFSEA_TWOMASS_LIT(0.7560684144310275, 7.560684e-01) * ctl->zc[4] + RFSEA_TWOMASS_LIT(124.11013518991287, 1.2411014e+02) * x_s;
         const rfsea_twomass_real c5_ = RFSEA_TWOMASS_LIT(2.9729511729460746e-05, 2.9729512e-05) * ctl->zc[0] + RFSEA_TWOMASS_LIT(6.053292462687505e-07, 6.0532926e-07) * ctl->zc[1] + RFSEA_TWOMASS_LIT(2.7650395838743227e-05, 2.7650396e-05) * ctl->zc[2] - RFSEA_TWOMASS_LIT(2.9729511729460746e-05, 2.9729512e-05) * ctl->zc[3] - RFSEA_TWOMASS_LIT(6.053292462687505e-07, 6.0532926e-07) * ctl->zc[4] + ctl->zc[5] + RFSEA_TWOMASS_LIT(0.0008815291326262346, 8.815291e-04) * ctl->zc[6] - RFSEA_TWOMASS_LIT(2.481865722132198e-08, 2.4818657e-08) * F_r_ + RFSEA_TWOMASS_LIT(0.003508117198233861, 3.5081173e-03) * x_s;
         const rfsea_twomass_real c6_ = RFSEA_TWOMASS_LIT(0.05945902345892149, 5.9459023e-02) * ctl->zc[0] + RFSEA_TWOMASS_LIT(0.001210658492537501, 1.2106585e-03) * ctl->zc[1] + RFSEA_TWOMASS_LIT(0.05530079167748645, 5.530079e-02) * ctl->zc[2] - RFSEA_TWOMASS_LIT(0.05945902345892149, 5.9459023e-02) * ctl->zc[3] - RFSEA_TWOMASS_LIT(0.001210658492537501, 1.2106585e-03) * ctl->zc[4] + RFSEA_TWOMASS_LIT(0.7630582652524691, 7.6305825e-01) * ctl->zc[6] - RFSEA_TWOMASS_LIT(4.963731444264395e-05, 4.9637314e-05) * F_r_ + RFSEA_TWOMASS_LIT(7.016234396467722, 7.0162344) * x_s;
+        /* one test: the sum is finite only if every term is (an overflow fails too) */
+        const rfsea_twomass_real all_ = tau_ + i0_ + i1_ + c0_ + c1_ + c2_ + c3_ + c4_ + c5_ + c6_;
+        if (!RFSEA_TWOMASS_FINITE(all_)) {
+            ctl->status |= RFSEA_TWOMASS_CTL_STATUS_STATE;
+            rfsea_twomass_ctl_rest_from(ctl, theta_m, x_s);
+            return ctl->tau;
+        }
         ctl->zi[0] = i0_;
         ctl->zi[1] = i1_;
         ctl->zc[0] = c0_;

@@ -18,13 +18,25 @@ x[k+1|k] = AD x[k|k] + BD u[k]. ``L`` is the filtered gain; the predictor
 gain is ``AD @ L``. ExternalForceObserver is the model-inverse EFO with a
 Q filter of order 2 at 25.0 Hz, discretised by Tustin. ``estimate``
 runs both over whole logs at once. Only numpy is needed.
+
+``init_from(*y)`` starts either at rest at the samples y (the filter's fixed
+point for constant samples and zero input: no spurious force at boot);
+``reset()`` starts from zero. Faults set bits of ``status`` that stay set
+until the next reset or init_from: STATUS_MEASUREMENT (a non-finite sample)
+and STATUS_RANGE (a sample beyond its sensor's limit, LIMITS) skip the
+correction; STATUS_INPUT (a non-finite input, replaced by 0); STATUS_STATE
+(the state left its bounds, KF_BOUND and EFO_BOUND, or became non-finite:
+the KF restarts at rest at its filtered samples C x[k|k], the EFO at the
+current samples). The outputs are finite whatever the arguments; the
+header does the same.
 """
 
 import numpy as np
 
 __all__ = ["TS", "STATES", "INPUTS", "MEASURED", "ESTIMATED", "AD", "BD", "C", "L",
-           "EFO_AF", "EFO_BF", "EFO_G", "EFO_H", "STATUS_MEASUREMENT", "STATUS_INPUT",
-           "KalmanFilter", "ExternalForceObserver", "estimate"]
+           "EFO_AF", "EFO_BF", "EFO_G", "EFO_H", "LIMITS", "KF_REST", "KF_BOUND", "EFO_REST",
+           "EFO_STATIC", "EFO_BOUND", "STATUS_MEASUREMENT", "STATUS_INPUT", "STATUS_RANGE",
+           "STATUS_STATE", "KalmanFilter", "ExternalForceObserver", "estimate"]
 
 TS = 0.001
 STATES = ("theta_m", "x_s", "theta_m_dot", "x_s_dot", "F_ext", )
@@ -33,6 +45,10 @@ MEASURED = ("theta_m", "x_s", )
 ESTIMATED = ("F_ext", )
 STATUS_MEASUREMENT = 1
 STATUS_INPUT = 2
+STATUS_RANGE = 4
+STATUS_STATE = 8
+#: the largest |sample| each sensor reports, in MEASURED order
+LIMITS = np.array([674651.8852261009, 2621.44, ])
 
 AD = np.array([
     [1.0, 1.4011206761279398, 0.0009953271005391597, 0.0004662739515238426, 3.4321150968699502e-09],
@@ -75,11 +91,45 @@ EFO_H = np.array([
     [92.2964538720247, 725645.9032016668],
 ])
 
+#: x[k|k-1] = KF_REST @ y: the KF's fixed point for constant samples y, zero input
+KF_REST = np.array([
+    [1.0, 2.6048036749147516],
+    [0.0, 0.9996725114538053],
+    [0.0, 3894.484987744796],
+    [0.0, -0.4917361899510808],
+    [0.0, 141376.1752780751],
+])
+#: xi_j = EFO_REST * y_j: a Q filter at rest; the EFO estimate there is EFO_STATIC @ y
+EFO_REST = np.array([0.9999999999999993, 0.0])
+EFO_STATIC = np.array([
+    [0.0, 141350.00000000035],
+])
+#: the largest |state| accepted (8 times what samples within LIMITS can reach)
+KF_BOUND = np.array([17574463.22428057, 49973.396659343525, 12370251342.738592, 23532469.687869873, 152779688041.86072, ])
+EFO_BOUND = np.array([
+    [5397215.0818087775, 625345916.1142912],
+    [20971.519999999888, 2429855.8030253705],
+])
+
 _ESTIMATED_STATES = [4, ]
 
 
-def _finite(*values):
-    return all(np.isfinite(v) for v in values)
+_LIMITS = LIMITS.tolist()
+_KF_BOUND = KF_BOUND.tolist()
+_EFO_BOUND = EFO_BOUND.ravel().tolist()
+#: an input below this cannot overflow a step from a state within its bounds
+_SAFE_INPUT = 1e150
+
+
+def _rejected(y):
+    """0 for samples within their limits, else the status flag that rejects them."""
+    if all(abs(v) <= limit for v, limit in zip(y, _LIMITS)):   # False for NaN too
+        return 0
+    return STATUS_RANGE if all(np.isfinite(y)) else STATUS_MEASUREMENT
+
+
+def _within(x, bound):
+    return all(abs(v) <= b for v, b in zip(x.tolist(), bound))
 
 
 class KalmanFilter:
@@ -89,16 +139,26 @@ class KalmanFilter:
         self.reset()
 
     def reset(self):
+        """Start from zero."""
         self.x = np.zeros(5)
         self.status = 0
 
+    def init_from(self, theta_m, x_s):
+        """Start at rest at the samples: x[k|k-1] = KF_REST @ y. Samples not finite
+        or beyond their limits start from zero, with the flag set."""
+        self.reset()
+        self.status = _rejected((theta_m, x_s, ))
+        if not self.status:
+            self.x = KF_REST @ np.array([theta_m, x_s], dtype=float)
+
     def update(self, theta_m, x_s):
         """Correct with the samples at k; returns the estimate of F_ext at k."""
-        if not _finite(theta_m, x_s):
-            self.status |= STATUS_MEASUREMENT
-            return float(self.x[4])
-        y = np.array([theta_m, x_s], dtype=float)
-        self.x = self.x + L @ (y - C @ self.x)
+        flag = _rejected((theta_m, x_s, ))
+        if flag:
+            self.status |= flag
+        else:
+            y = np.array([theta_m, x_s], dtype=float)
+            self.x = self.x + L @ (y - C @ self.x)
         return float(self.x[4])
 
     def predict(self, tau_m):
@@ -107,12 +167,25 @@ class KalmanFilter:
         if not np.all(np.isfinite(u)):
             self.status |= STATUS_INPUT
             u = np.where(np.isfinite(u), u, 0.0)
-        self.x = AD @ self.x + BD @ u
+        if np.all(np.abs(u) < _SAFE_INPUT):
+            x = AD @ self.x + BD @ u
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):   # caught below
+                x = AD @ self.x + BD @ u
+        if _within(x, _KF_BOUND):
+            self.x = x
+            return
+        status = self.status | STATUS_STATE
+        self.init_from(*(C @ self.x))   # restart at rest at the filtered samples C x[k|k]
+        self.status = status
 
     def step(self, tau_m, theta_m, x_s):
-        """Update with the samples at k, then predict; returns the estimate at k."""
+        """Update with the samples at k, then predict; returns the estimate at k
+        (the one at rest instead when only a corrupted state could give it)."""
         estimate_k = self.update(theta_m, x_s)
         self.predict(tau_m)
+        if not abs(estimate_k) <= _KF_BOUND[4]:
+            return float(self.x[4])
         return estimate_k
 
 
@@ -123,18 +196,37 @@ class ExternalForceObserver:
         self.reset()
 
     def reset(self):
+        """Start from zero."""
         self.xi = np.zeros((2, 2))
         self.estimate = np.zeros(1)
         self.status = 0
 
+    def init_from(self, theta_m, x_s):
+        """Start at rest at the samples: each Q filter at its constant signal, the
+        estimate the static one. Samples not finite or beyond their limits start
+        from zero, with the flag set."""
+        self.reset()
+        y = np.array([theta_m, x_s], dtype=float)
+        self.status = _rejected(y.tolist())
+        if not self.status:
+            self.xi = np.outer(y, EFO_REST)
+            self.estimate = EFO_STATIC @ y
+
     def step(self, theta_m, x_s):
         """Returns the estimate of F_ext at k from the samples at k."""
-        if not _finite(theta_m, x_s):
-            self.status |= STATUS_MEASUREMENT
+        flag = _rejected((theta_m, x_s, ))
+        if flag:
+            self.status |= flag
             return float(self.estimate[0])
         y = np.array([theta_m, x_s], dtype=float)
-        self.estimate = np.einsum("kjn,jn->k", EFO_G, self.xi) + EFO_H @ y
-        self.xi = self.xi @ EFO_AF.T + np.outer(y, EFO_BF)
+        estimate = np.einsum("kjn,jn->k", EFO_G, self.xi) + EFO_H @ y
+        xi = self.xi @ EFO_AF.T + np.outer(y, EFO_BF)
+        if not _within(xi.ravel(), _EFO_BOUND):
+            status = self.status | STATUS_STATE
+            self.init_from(*y)
+            self.status = status
+            return float(self.estimate[0])
+        self.estimate, self.xi = estimate, xi
         return float(self.estimate[0])
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..estimates import _COLOURS, Estimates
+from ..estimates import COLOURS, Estimates
 from .evaluate import OBSERVERS
 from .execute import StudyRun
 from .table import column
@@ -44,7 +44,7 @@ def distributions(run: StudyRun):
         ax.set_xticks(range(1, len(names) + 1), names)
         for i, d in enumerate(data):
             jitter = np.linspace(-0.15, 0.15, d.size) if d.size > 1 else np.zeros(d.size)
-            ax.plot(i + 1 + jitter, d, ".", color=_COLOURS[key], alpha=0.4, ms=3)
+            ax.plot(i + 1 + jitter, d, ".", color=COLOURS[key], alpha=0.4, ms=3)
         ax.set_title(Estimates.LABELS[key])
         ax.set_ylabel(f"RMS error [{unit}]")
         ax.grid(True, alpha=0.3)
@@ -87,8 +87,8 @@ def sensitivity(run: StudyRun):
 
 
 def heatmap(run: StudyRun):
-    """The median KF and EFO RMS error over the study's two heatmap choices, for
-    the first observers' model."""
+    """The median KF and EFO RMS error over the study's two heatmap choices (over
+    the draws and every other choice), for the first observers' model."""
     from matplotlib.figure import Figure
 
     study, unit, ok = run.study, _unit(run), _ok(run)
@@ -114,10 +114,14 @@ def heatmap(run: StudyRun):
         ax.set_xlabel(kx)
         ax.set_ylabel(ky)
         ax.set_title(f"{first}: median {Estimates.LABELS[key]} RMS [{unit}]", fontsize=9)
+        low, high = np.nanmin(grid, initial=np.inf), np.nanmax(grid, initial=-np.inf)
         for i in range(len(ys)):
             for j in range(len(xs)):
-                text = "refused" if np.isnan(grid[i, j]) else f"{grid[i, j]:.3g}"
-                ax.text(j, i, text, ha="center", va="center", color="w", fontsize=7)
+                value = grid[i, j]
+                text = "refused" if np.isnan(value) else f"{value:.3g}"
+                bright = np.isfinite(value) and value > low + 0.6 * (high - low)
+                ax.text(j, i, text, ha="center", va="center", fontsize=7,
+                        color="k" if bright else "w")
         fig.colorbar(image, ax=ax)
     fig.tight_layout()
     return fig
