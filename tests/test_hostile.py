@@ -5,10 +5,8 @@ render); the only acceptable outcomes are success or a located one-line
 error. A hang is caught by an alarm, not by timing assertions.
 """
 
-import signal
 import subprocess
 import sys
-from contextlib import contextmanager
 
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
@@ -18,28 +16,15 @@ from rfsea_gen.cli import main
 from rfsea_gen.errors import TopologyError, UsageError
 from rfsea_gen.topology import loads
 
-from harness import DERIVE, ROOT, SHIPPED
+from harness import DERIVE, ROOT, SHIPPED, time_limit
 
 SOURCES = {name: (DERIVE / f"{name}.toml").read_text() for name in SHIPPED}
 RFSEA = SOURCES["rfsea"]
 
 
-class Hang(Exception):
-    pass
-
-
-@contextmanager
-def alarm(seconds):
-    """Fail an input that keeps the pipeline busy far beyond any real file."""
-    def fire(signum, frame):
-        raise Hang(f"no answer within {seconds} s")
-    old = signal.signal(signal.SIGALRM, fire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+#: A hang guard, not a timing assertion: an input that keeps the pipeline busy far
+#: beyond any real file fails with TimeoutError.
+alarm = time_limit
 
 
 def _pipeline(text, tmp_path):
