@@ -139,6 +139,11 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
         ctx["control"] = _control_context(designs, controller)
     if integer is not None:
         ctx["q"] = integer
+    # the build manifests list the headers, and version the library as the generator
+    ctx["generator_version"] = __version__
+    ctx["headers"] = sorted(f"{topology.name}_{kind}.h" for kind in
+                            ["observer"] + ["control"] * (controller is not None)
+                            + ["observer_q"] * (integer is not None))
     printed = _sorted(ctx)
     # what templates/context.json.j2 prints: the design as numbers, and this
     # context, as it is, under "context" (_sorted copies: nothing is shared)

@@ -43,6 +43,11 @@ _PREAMBLES = {
            " *\n"
            " * {description}\n"
            " * Topology file {source}, sha256 {source_sha256}\n"),
+    ".txt": ("# {file}: generated from templates/{template} by {generator}.\n"
+             "# Do not edit: change the topology file and run `rfsea-gen generate {source}`.\n"
+             "#\n"
+             "# {description}\n"
+             "# Topology file {source}, sha256 {source_sha256}\n"),
     ".py": ('"""{name} {title}: generated from templates/{template} by {generator}.\n'
             "\n"
             "Do not edit: change the topology file and run `rfsea-gen generate {source}`.\n"
@@ -62,6 +67,9 @@ def artefacts(name: str, control: bool = True, integer: bool = True) -> list[tup
              ("observer.py.j2", f"{name}/{name}_observer.py")]
     if integer:
         pairs += [("observer_q.h.j2", f"{name}/{name}_observer_q.h")]
+    # build manifests: a CMake INTERFACE library and a PlatformIO library
+    pairs += [("CMakeLists.txt.j2", f"{name}/CMakeLists.txt"),
+              ("library.json.j2", f"{name}/library.json")]
     if control:
         pairs += [("control.h.j2", f"{name}/{name}_control.h"),
                   ("control.py.j2", f"{name}/{name}_control.py")]

@@ -63,9 +63,11 @@ def test_transfer_agrees_with_the_second_order_model(rotary):
 
 def test_render_write_and_stale(rotary, tmp_path):
     rendered = rotary.render()
-    assert sorted(rendered) == sorted(f"rotary_joint/rotary_joint_{k}" for k in
-                                      ("observer.h", "observer.py", "observer_q.h",
-                                       "context.json"))
+    assert sorted(rendered) == sorted([f"rotary_joint/rotary_joint_{k}" for k in
+                                       ("observer.h", "observer.py", "observer_q.h",
+                                        "context.json")]
+                                      + ["rotary_joint/CMakeLists.txt",
+                                         "rotary_joint/library.json"])
     assert rotary.stale(tmp_path)  # nothing written yet
     result = rotary.write(tmp_path)
     assert set(result.rewritten) == set(result.files) == {tmp_path / r for r in rendered}

@@ -51,6 +51,11 @@ def test_artefacts_carry_a_preamble_and_no_timestamp(name):
     for template, relative in artefacts(name):
         text = (GENERATED / relative).read_text()
         assert not re.search(r"\d{4}-\d\d-\d\d|\d\d:\d\d:\d\d", text), "timestamp"
+        if template == "library.json.j2":  # the PlatformIO manifest: its description
+            doc = json.loads(text)
+            assert "do not edit" in doc["description"] and len(doc["description"]) < 400
+            assert re.search(r"sha256 [0-9a-f]{64}", doc["description"])
+            continue
         if template.endswith(".json.j2"):  # JSON has no comments: the source is a field
             doc = json.loads(text)
             assert doc["topology"]["name"] == doc["context"]["name"] == name
@@ -230,8 +235,8 @@ def test_topology_without_a_controller_gets_its_observers(tmp_path, capsys):
     assert main(["generate", "--out", str(tmp_path / "gen"), str(path)]) == 0
     assert "no controller" in capsys.readouterr().err
     names = sorted(p.name for p in (tmp_path / "gen" / "passive").iterdir())
-    assert names == ["passive_context.json", "passive_observer.h", "passive_observer.py",
-                     "passive_observer_q.h"]
+    assert names == ["CMakeLists.txt", "library.json", "passive_context.json",
+                     "passive_observer.h", "passive_observer.py", "passive_observer_q.h"]
 
 
 # --------------------------------------------------------------------------- targets not to replace

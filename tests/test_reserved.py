@@ -194,7 +194,9 @@ def emitted(act):
         elif output.endswith(".py"):
             names = python_identifiers(text, declared)
         else:
-            assert output.endswith(".json"), f"{output}: a language these tests cannot read"
+            # data and build manifests: no C or Python identifier in them
+            assert output.endswith((".json", "CMakeLists.txt")), \
+                f"{output}: a language these tests cannot read"
             continue
         found |= names - derived
     prefixes = (f"{top.name}_", f"{top.name.upper()}_")

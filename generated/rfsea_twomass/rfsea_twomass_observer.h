@@ -67,6 +67,12 @@ extern "C" {
 
 #ifndef RFSEA_TWOMASS_REAL_DEFINED
 #define RFSEA_TWOMASS_REAL_DEFINED
+/* The non-finite and range guards need IEEE arithmetic: -ffast-math (or
+   -ffinite-math-only) lets the compiler assume every value is finite and
+   remove them. */
+#if defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__)
+#error "rfsea_twomass: do not build this header with -ffast-math or -ffinite-math-only: its fault guards need IEEE arithmetic"
+#endif
 #ifndef RFSEA_TWOMASS_REAL
 #define RFSEA_TWOMASS_REAL double
 #endif
