@@ -806,25 +806,13 @@ def load_module(directory, name):
 
 
 def realistic_samples(module, n, steps, seed=0):
-    """Rows [inputs..., measured...]: the module's own discrete model driven by a
-    50 N / 1 Hz + 10 N / 3.7 Hz force and an 8 Hz motor torque, quantised."""
-    import numpy as np
-
-    rng = np.random.default_rng(seed)
-    phase = rng.uniform(0, 2 * np.pi, 2)
-    t = np.arange(n) * module.TS
-    force = 50 * np.sin(2 * np.pi * t + phase[0]) + 10 * np.sin(2 * np.pi * 3.7 * t)
-    torque = 0.0552 * np.sin(2 * np.pi * 8 * t + phase[1])
-    est = module._ESTIMATED_STATES[0]
-    x = np.zeros(module.AD.shape[0])
-    y = np.empty((n, len(module.MEASURED)))
-    for k in range(n):
-        x[est] = force[k]
-        y[k] = module.C @ x
-        x = module.AD @ x + module.BD.sum(axis=1) * torque[k]
-    q = np.array([steps[m] for m in module.MEASURED])
-    return np.column_stack([np.tile(torque[:, None], (1, len(module.INPUTS))),
-                            np.round(y / q) * q])
+    """Rows [inputs..., measured...] of realistic quantised samples: the same
+    signals as bench/codegen.py's timing table (its ``realistic_log``)."""
+    spec = importlib.util.spec_from_file_location(
+        "bench_codegen", Path(__file__).resolve().parent / "codegen.py")
+    codegen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(codegen)
+    return codegen.realistic_log(module, n, steps, seed)
 
 
 def casadi_source(name, workdir):
