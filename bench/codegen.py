@@ -8,7 +8,10 @@
    code is not ours to keep warning-free). Each runs 10^7 steps over a looped
    table of realistic samples, the estimates are accumulated into a volatile
    sink, time is taken with clock_gettime(CLOCK_MONOTONIC) inside the program,
-   best of 5 with the two interleaved. Target: ours/CasADi <= 0.6.
+   best of 5 with the two interleaved. Target: ours/CasADi <= 0.6. (This is
+   the step inlined into a loop; ``bench/percall.py`` measures it called once
+   per step through a function pointer, as firmware calls it, in float at
+   six optimisation levels.)
 2. Python batch ``estimate(...)`` throughput on a 10^6-sample log, against
    (a) a per-sample loop with the module's classes (``KalmanFilter.step`` and
    ``ExternalForceObserver.step``; a 10^5-sample loop, scaled) and (b)

@@ -13,7 +13,7 @@ import argparse
 import time
 from pathlib import Path
 
-from rfsea_gen.control import design_controller, mode
+from rfsea_gen.control import design_controller
 from rfsea_gen.lagrange import derive
 from rfsea_gen.model import numeric_model
 from rfsea_gen.observers import design
@@ -31,7 +31,7 @@ def speed(designs, ctl, m, duration, integrator, runs):
     best = float("inf")
     for _ in range(runs):
         start = time.perf_counter()
-        simulate_axis(designs, ctl, m, mode("impedance-middle"), drive,
+        simulate_axis(designs, ctl, m, ctl.mode("impedance-middle"), drive,
                       SimulationOptions(integrator=integrator))
         best = min(best, time.perf_counter() - start)
     return duration / best
@@ -45,7 +45,7 @@ def main():
     d = derive(load(args.topology))
     m = numeric_model(d)
     designs = design(d.topology, m)
-    ctl = design_controller(m, designs)
+    ctl = design_controller(m, designs, d.topology.control)
     rate = 1 / ctl.sample_time
     exact = speed(designs, ctl, m, args.duration, "exact", 3)
     ivp = speed(designs, ctl, m, 0.5, "ivp", 1)

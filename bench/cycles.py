@@ -16,8 +16,9 @@ For every topology in ``generated/`` it prints, in one run:
   loads, other loads and stores, register saves, arithmetic, compares,
   branches);
 * when ``<name>_observer_q.h`` exists: cycles of the integer-only
-  ``<name>_kfq_step`` on the Cortex-M0 (``-Os`` and ``-O2``) and the ratio to
-  the soft-float KF step at the same flags.
+  ``<name>_kfq_step`` (and ``<name>_efoq_step`` when the header has it) on the
+  Cortex-M0 (``-Os`` and ``-O2``) and the ratio to the soft-float KF (EFO) step
+  at the same flags.
 
 Method
 ------
@@ -98,7 +99,8 @@ from pathlib import Path
 __all__ = ["Target", "TARGETS", "Instruction", "Call", "Measurement", "KINDS",
            "UnknownInstruction", "instruction_kind", "disassemble", "symbols", "trace",
            "call_cycles", "m0_cycles", "m4_cycles", "build", "measure", "observer_program",
-           "casadi_program", "fixed_program", "realistic_samples", "load_module", "main"]
+           "casadi_program", "fixed_program", "fixed_efo_program", "realistic_samples",
+           "load_module", "main"]
 
 ROOT = Path(__file__).resolve().parents[1]
 GENERATED = ROOT / "generated"
@@ -795,6 +797,50 @@ int main(void)
 """
 
 
+def fixed_efo_program(name, module, table):
+    """The integer ``<name>_efoq_step`` over the measured columns of ``table``,
+    converted to counts as in :func:`fixed_program`."""
+    p, P = name, name.upper()
+    first = len(module.INPUTS)
+    lsb = [f"{P}_Q_Y_LSB_{n.upper()}" for n in module.MEASURED]
+    params = "".join(f", int32_t a{i}" for i in range(len(lsb)))
+    passed = "".join(f", a{i}" for i in range(len(lsb)))
+    rows = ",\n".join("    {" + ", ".join(f"COUNTS({float(row[first + j])!r}, {lsb[j]})"
+                                          for j in range(len(lsb))) + "}" for row in table)
+    row = "".join(f", r[{i}]" for i in range(len(lsb)))
+    return f"""#include <stdint.h>
+#include "{p}_observer_q.h"
+#define COUNTS(v, lsb) ((int32_t)((v) / (lsb) + ((v) >= 0 ? 0.5 : -0.5)))
+void rt_hex(const char *label, uint32_t value);
+void cycles_begin(void);
+void cycles_end(void);
+static const int32_t rows_[{len(table)}][{len(lsb)}] = {{
+{rows}
+}};
+
+__attribute__((noipa)) int32_t bench_step({p}_efoq_t *s{params})
+{{
+    return {p}_efoq_step(s{passed});
+}}
+
+int main(void)
+{{
+    {p}_efoq_t s;
+    uint32_t acc = 0u;
+    int k;
+    {p}_efoq_init(&s);
+    cycles_begin();
+    for (k = 0; k < {len(table)}; ++k) {{
+        const int32_t *r = rows_[k];
+        acc += (uint32_t)bench_step(&s{row});
+    }}
+    cycles_end();
+    rt_hex("sum ", acc);
+    return 0;
+}}
+"""
+
+
 # --------------------------------------------------------------------------- the benchmark
 
 def load_module(directory, name):
@@ -927,6 +973,15 @@ def fixed_rows(subject, soft):
         ratio = f"soft-float/integer {base.mean / q.mean:.1f}x (target >= 10x)" \
             if _ok(q, base) else ""
         rows.append((f"{subject.name} M0 integer kfq_step {opt}", _figure(q), ratio, _size(q)))
+    if f"{subject.name}_efoq_step" not in header.read_text():
+        return rows
+    program = fixed_efo_program(subject.name, subject.module, subject.table)
+    for opt in ("-Os", "-O2"):
+        q = _cell(lambda: measure(program, TARGETS["m0"], opt, "bench_step", subject.work,
+                                  f"m0_efoq{opt}", subject.include))
+        base = soft["efo", opt]
+        ratio = f"soft-float/integer {base.mean / q.mean:.1f}x" if _ok(q, base) else ""
+        rows.append((f"{subject.name} M0 integer efoq_step {opt}", _figure(q), ratio, _size(q)))
     return rows
 
 

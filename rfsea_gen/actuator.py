@@ -119,8 +119,13 @@ class Actuator:
         The Kalman filter and the EFO (raises :class:`DesignError` when the
         file's settings make them impossible).
     controller : ControllerDesign or None
-        The force and impedance controller; None when the topology cannot
-        have one, and then ``controller_note`` says why.
+        The force and impedance controller, with the file's ``[control]``
+        targets or defaults scaled from the plant; None when the topology
+        cannot have one, and then ``controller_note`` says why (a file with
+        a ``[control]`` table raises the :class:`ControlError` instead).
+    signals : Signals
+        How a controller meets the model, enough for ``open`` mode without
+        a controller design.
 
     Examples
     --------
@@ -152,12 +157,15 @@ class Actuator:
         from .control import design_controller
 
         observers = self.observers   # their failures are the file's, never hidden here
+        spec = self.topology.control
         try:
             # a division by zero or an overflow (a plant with no stiffness at its
             # values, say) means no controller, not a broken run
             with np.errstate(divide="raise", over="raise", invalid="raise"):
-                return _ControlOutcome(design_controller(self.model, observers), None)
+                return _ControlOutcome(design_controller(self.model, observers, spec), None)
         except ControlError as err:  # the observers do not depend on a controller
+            if spec is not None:     # ... but a [control] table asked for one: its error
+                raise
             return _ControlOutcome(None, err.message)
         except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as err:
             return _ControlOutcome(None, f"the controller design fails numerically at "
@@ -182,6 +190,15 @@ class Actuator:
     @property
     def controller(self):
         return self._control.design
+
+    @functools.cached_property
+    def signals(self):
+        """The controller's :class:`~rfsea_gen.control.Signals`: its design when
+        there is one, else the wiring alone (``open`` mode needs no more)."""
+        from .control import control_signals
+
+        return self.controller or control_signals(self.model, self.observers,
+                                                  self.topology.control)
 
     @property
     def controller_note(self) -> str | None:

@@ -124,7 +124,8 @@ def cmd_ss(args) -> int:
             "estimated": list(m.estimated), "outputs": list(m.outputs),
             "A": _rows(m.A), "B": _rows(m.B), "C": _rows(m.C), "D": _rows(m.D),
             "parameters": m.parameters, "linear": d.linear,
-            "symbolic": {k: _symbolic_rows(getattr(d, k)) for k in "ABCD"}})
+            "symbolic": {k: _symbolic_rows(getattr(d, k)) for k in "ABCD"},
+            "conversions": [c.as_dict() for c in act.topology.conversions]})
     if args.latex:
         for name in "ABCD":
             matrix = getattr(d, name)
@@ -133,6 +134,7 @@ def cmd_ss(args) -> int:
         return 0
     kind = "exact (the model is linear)" if d.linear else "linearised about the origin"
     print(f"{m.name}: augmented state space, {kind}")
+    _print_conversions(act.topology.conversions)
     print(f"  x = [{', '.join(m.states)}]   (estimated inputs are constant states)")
     print(f"  u = [{', '.join(m.inputs)}]   y = [{', '.join(m.outputs)}]")
     print("  x' = A x + B u,  y = C x + D u\n")
@@ -152,7 +154,46 @@ def cmd_ss(args) -> int:
     return 0
 
 
+def _print_conversions(conversions) -> None:
+    """The quantities the file gives in other units than SI, as they were converted."""
+    if not conversions:
+        return
+    print("  converted to SI at load (every number below is SI):")
+    for c in conversions:
+        if c.given_value is None:
+            what = f"{c.given_unit} -> {c.si_unit}"
+        else:
+            what = f"{c.given_value:g} {c.given_unit} -> {c.si_value:g} {c.si_unit}"
+        print(f"    {c.name}: {what}" + ("" if c.factor is None else f"  (x {c.factor:.10g})"))
+
+
 # --------------------------------------------------------------------------- tf
+
+
+def _exact_zero_roots(roots, polynomial):
+    """Numeric ``roots`` of a polynomial whose symbolic form is ``polynomial``,
+    with its exact roots at 0 (its factor ``s^k``) set to exactly 0: the ``k``
+    smallest in magnitude, which are rounding noise (``1e-14``)."""
+    from .lagrange import zero_root_multiplicity
+
+    roots = np.array(roots, dtype=complex)
+    if polynomial is None:   # numeric only: nothing is known exactly
+        return roots
+    smallest = np.argsort(np.abs(roots), kind="stable")[:zero_root_multiplicity(polynomial)]
+    roots[smallest] = 0.0
+    return roots
+
+
+def _exact_zero_coefficients(coefficients, polynomial):
+    """Numeric coefficients (descending powers of s) with the trailing ones that
+    are zero in the symbolic ``polynomial`` set to exactly 0."""
+    from .lagrange import zero_root_multiplicity
+
+    out = [float(c) for c in coefficients]
+    if polynomial is not None:
+        for k in range(1, min(zero_root_multiplicity(polynomial), len(out)) + 1):
+            out[-k] = 0.0
+    return out
 
 
 def cmd_tf(args) -> int:
@@ -170,15 +211,16 @@ def cmd_tf(args) -> int:
     _symbolic_note(args.topology, act)
     g = act.transfer_matrix()
     num, den = g.numerators, g.denominator
-    poles = model_poles(m)
+    poles = _exact_zero_roots(model_poles(m), d.denominator)
     if args.json:
         return _print_json({
             "topology": m.name, "inputs": list(m.all_inputs), "outputs": list(m.coordinates),
             "denominator": {"symbolic": None if d.denominator is None else str(d.denominator),
-                            "coefficients": [float(c) for c in den]},
+                            "coefficients": _exact_zero_coefficients(den, d.denominator)},
             "numerators": [[{"symbolic": None if d.numerators is None
                              else str(d.numerators[i, j]),
-                             "coefficients": [float(c) for c in num[i][j]]}
+                             "coefficients": _exact_zero_coefficients(
+                                 num[i][j], None if d.numerators is None else d.numerators[i, j])}
                             for j in range(len(m.all_inputs))]
                            for i in range(len(m.coordinates))],
             "poles": [[float(p.real), float(p.imag)] for p in poles]})
@@ -191,6 +233,9 @@ def cmd_tf(args) -> int:
                 print(f"  {out}/{inp} = ({sp.factor(d.numerators[i, j])}) / Delta(s)")
     print("\nnumeric poles (rad/s):")
     for p in poles:
+        if p == 0:   # exact: a factor s of Delta(s), the rigid-body pole
+            print("  0   (exact: s divides Delta(s))")
+            continue
         print(f"  {p.real:+.6g} {p.imag:+.6g}j"
               + (f"   ({abs(p) / (2 * np.pi):.4g} Hz)" if abs(p) > 0 else ""))
     return 0
@@ -319,6 +364,7 @@ def cmd_simulate(args) -> int:
         return _print_json({
             "observer": designs.model.name, "plant": plant.name,
             "sample_time": designs.kalman.sample_time,
+            "estimated": designs.model.estimated[0], "unit": force_unit,
             "cases": {c: {"description": r.case.description, "settle_s": r.case.settle,
                           "rms": r.rms.as_dict()} for c, r in results.items()}})
     print(f"observers on {designs.model.name}, plant {plant.name}, "
@@ -331,36 +377,51 @@ def cmd_simulate(args) -> int:
 
 
 def _simulate_closed_loop(args, act, plant) -> int:
-    """``simulate --control/--profile``: the XY stage, both axes, under control."""
-    from .control import mode
+    """``simulate --control/--profile``: the file's application (its stage's axes,
+    or one axis) under control; ``open`` mode needs no controller design."""
     from .errors import ControlError
-    from .profiles import PROFILES, profile
-    from .stage import SimulationOptions, figure, simulate_stage
+    from .profiles import profile, profile_names
 
-    name = args.control or ("impedance-low" if args.impedance else "open")
-    impedance = _impedance_option(args.impedance) if args.impedance else None
-    if impedance is not None and not name.startswith("impedance"):
+    ctl = act.controller
+    if ctl is None and (args.impedance or (args.control or "open") != "open"):
+        raise UsageError("--control", args.topology, f"no controller: {act.controller_note} "
+                         "(only --control open runs without one)")
+    name = args.control or (f"impedance-{ctl.impedances[0].name}" if args.impedance else "open")
+    if args.impedance and not name.startswith("impedance"):
         raise UsageError("--impedance", args.impedance, f"applies to the impedance modes, "
                          f"not --control {name}")
-    ctl = act.controller
-    if ctl is None:
-        raise UsageError("--control", args.topology, f"no controller: {act.controller_note}")
-    designs = act.observers
+    impedance = _impedance_option(args.impedance) if args.impedance else None
+    signals = act.signals
+    if name not in signals.modes:
+        raise UsageError("--control", name, f"not a control mode of {args.topology} (one of "
+                         f"{', '.join(signals.modes)})")
     try:
-        m = mode(name, impedance)
+        m = signals.mode(name, impedance)
     except ControlError as err:  # an impedance out of range: the option's fault
         raise UsageError("--impedance", args.impedance, err.message) from None
     prof_name = args.profile or ("paper-1" if args.case == "all" else args.case)
-    if not prof_name.lower().endswith(".csv") and prof_name not in PROFILES:
-        raise UsageError("--profile", prof_name, f"unknown profile (one of "
-                         f"{', '.join(PROFILES)}, or a FILE.csv)")
-    prof = profile(prof_name, ctl)
+    if not prof_name.lower().endswith(".csv") and prof_name not in profile_names(signals):
+        raise UsageError("--profile", prof_name, f"not a profile of {args.topology} (one of "
+                         f"{', '.join(profile_names(signals))}, or a FILE.csv with columns t, "
+                         f"{signals.force})")
+    prof = profile(prof_name, signals)
+    return _report_closed_loop(args, act, plant, signals, m, prof)
+
+
+def _report_closed_loop(args, act, plant, ctl, m, prof) -> int:
+    """Run the application's axes and print (or plot, or --json) their errors."""
+    from .errors import ControlError
+    from .stage import SimulationOptions, figure, simulate_stage
+
+    designs = act.observers
+    application = ctl.stage.name if ctl.stage is not None else "one axis"
     try:
-        with progress_bar(f"XY stage {m.name}", enabled=not args.json, unit="sample") as bar:
+        with progress_bar(f"{application} {m.name}", enabled=not args.json,
+                          unit="sample") as bar:
             results = simulate_stage(designs, ctl, plant, m, prof, SimulationOptions(
                 integrator=args.integrator or "exact"), progress=bar)
     except ControlError as err:  # an unstable loop: the mode or impedance chosen
-        option = ("--impedance", args.impedance) if args.impedance else ("--control", name)
+        option = ("--impedance", args.impedance) if args.impedance else ("--control", m.name)
         raise UsageError(*option, err.message) from None
     force_unit = act.topology.unit_text(designs.model.estimated[0])
     if args.plot:
@@ -369,14 +430,20 @@ def _simulate_closed_loop(args, act, plant) -> int:
     if args.json:
         return _print_json({
             "observer": designs.model.name, "plant": plant.name, "control": m.name,
+            "application": ctl.stage.name if ctl.stage is not None else None,
             "profile": prof.name, "description": prof.description, "settle_s": prof.settle,
-            "sample_time": ctl.sample_time,
+            "sample_time": ctl.sample_time, "estimated": ctl.force, "unit": force_unit,
+            "units": {"force": ctl.units.force, "load": ctl.units.load,
+                      "command": ctl.units.command},
             "axes": {a: {"rms": r.rms.as_dict(), "mean_error": r.mean_error.as_dict()}
                      for a, r in results.items()}})
-    print(f"XY stage, two {plant.name} axes, control {m.name}, {1 / ctl.sample_time:g} Hz, "
+    axes = f"{len(results)} {plant.name} ax{'es' if len(results) > 1 else 'is'}"
+    where = f"{ctl.stage.name} stage, {axes}" if ctl.stage is not None else axes.capitalize()
+    print(f"{where}, control {m.name}, {1 / ctl.sample_time:g} Hz, "
           f"quantised encoders; profile {prof.name}: {prof.description}")
     for a, r in results.items():
-        print(f"  axis {a}: RMS (mean) error of the estimates after {r.settle:g} s:")
+        print(f"  axis {a}: RMS (mean) error of the estimates of {ctl.force} after "
+              f"{r.settle:g} s:")
         for line in _estimate_lines(r.rms, r.mean_error, force_unit):
             print(line)
     return 0
@@ -438,7 +505,9 @@ def cmd_identify(args) -> int:
 
         _save_plot(identify_figure(act, data, result), args.plot)
     if args.write:  # validated in full before anything is written
-        write_text_atomic(Path(args.write), with_values_text(act.topology, result.parameters))
+        # identified values are SI; the file may write them in other units (g, mm)
+        write_text_atomic(Path(args.write), with_values_text(
+            act.topology, act.topology.in_file_units(result.parameters)))
     if args.json:
         return _print_json(result.as_dict())
     print("\n".join(lines(result, act.name, data)))
@@ -488,6 +557,32 @@ def cmd_replay(args) -> int:
     for path in (args.out, args.plot):
         if path:
             print(f"  written to {path}")
+    return 0
+
+
+# --------------------------------------------------------------------------- gains
+
+
+def cmd_gains(args) -> int:
+    """The runtime Kalman gains (``<name>_kf_gains_t``) as C or JSON."""
+    from .emit import write_text_atomic
+    from .gains import (FORMATS, c_initializer, check_symbol, gains_for, json_text,
+                        parse_sample_time)
+
+    if args.format not in FORMATS:
+        raise UsageError("--format", args.format, f"expected one of {', '.join(FORMATS)}")
+    if args.symbol is not None:
+        check_symbol(args.symbol)
+    sample_time = None if args.sample_time is None else parse_sample_time(args.sample_time)
+    if args.out:
+        _check_output_file(args.out)
+    gains = gains_for(_load(args.topology, args.param), sample_time)
+    text = c_initializer(gains, args.symbol) if args.format == "c" else json_text(gains)
+    if args.out:
+        write_text_atomic(Path(args.out), text)
+        print(f"written to {args.out}")
+    else:
+        sys.stdout.write(text)
     return 0
 
 
@@ -626,7 +721,7 @@ class _Lazy:
 
 def build_parser() -> argparse.ArgumentParser:
     from . import examples
-    from .control import MODES
+    from .control import BASE_MODES
     from .frf import DEFAULT_BAND
     from .profiles import PROFILES
     from .simulate import CASES
@@ -671,14 +766,19 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--plant", help="plant topology, if it differs from the observers' model")
     sim.add_argument("--json", action="store_true")
     sim.add_argument("--plot", metavar="FILE", help="save estimates and errors (PNG or SVG)")
-    sim.add_argument("--control", choices=MODES,
-                     help="closed-loop XY stage (both axes) under this control mode")
+    sim.add_argument("--control", metavar="MODE",
+                     help=f"closed loop (every axis of the file's [control.stage], or one) "
+                          f"under this mode: {', '.join(BASE_MODES)} or impedance-NAME, one "
+                          "of the file's [control.impedance.NAME] (default: low, middle, "
+                          "high, scaled from the plant); open needs no controller")
     sim.add_argument("--profile", metavar="NAME|FILE.csv",
-                     help=f"external force: {', '.join(PROFILES)} or a CSV with columns t, "
-                          "F_ext[, F_ext_y] (implies the closed-loop stage)")
+                     help=f"external force: {', '.join(PROFILES)} (push and stepping when "
+                          "the file's stage describes them) or a CSV with columns t and the "
+                          "estimated input's name[, NAME_AXIS] (implies the closed loop)")
     sim.add_argument("--impedance", metavar="M_G,B_G,K_G",
-                     help="custom impedance for the impedance modes (checked for stability); "
-                          "write a value list that starts with a minus as --impedance=-1,0,0")
+                     help="custom impedance for the impedance modes, in the estimated "
+                          "input's units (checked for stability); write a value list that "
+                          "starts with a minus as --impedance=-1,0,0")
     sim.add_argument("--integrator", choices=INTEGRATORS,
                      help="plant integration: exact discretisation (default) or solve_ivp "
                           "per sample (the reference, about 100 times slower)")
@@ -722,6 +822,16 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--json", action="store_true", help="one JSON object on stdout (the "
                     "error figures are null without --reference)")
     rp.add_argument("--plot", metavar="FILE", help="save estimates and errors (PNG or SVG)")
+
+    gn = command("gains", cmd_gains, "print the Kalman filter's gains for the generated "
+                 "<name>_kfg_step (other parameters or sample time, no rebuild)")
+    gn.add_argument("--sample-time", metavar="T", help="design for this sample time, s "
+                    "(default: the topology file's)")
+    gn.add_argument("--format", default="c", metavar="c|json",
+                    help="a C initializer of <name>_kf_gains_t (default), or JSON")
+    gn.add_argument("--symbol", metavar="NAME", help="the C variable's name "
+                    "(default <name>_kf_gains)")
+    gn.add_argument("--out", metavar="FILE", help="write to FILE instead of stdout")
 
     rep = command("report", cmd_report, "write a derivation report (HTML and Markdown) "
                   "a reviewer can read top to bottom")

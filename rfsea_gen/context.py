@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from .control import header_text
 from .interop import document
 from .observers import Designs
 from .printing import (add_trees, comment_text, linear_text, literal, literal_single,
@@ -133,6 +134,9 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
             "STATIC": matrix_literals(efo_static),
         },
     }
+    # the runtime form of the KF reads these from a struct (rfsea_gen.gains)
+    from .gains import gains_context, kalman_gains
+    ctx["kf_gains"] = gains_context(kalman_gains(designs, topology))
     add_trees(ctx["kf"])
     add_trees(ctx["efo"])
     if controller is not None:
@@ -147,13 +151,17 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
     printed = _sorted(ctx)
     # what templates/context.json.j2 prints: the design as numbers, and this
     # context, as it is, under "context" (_sorted copies: nothing is shared)
-    return _sorted({**printed, "interop": document(designs, derivation, controller,
-                                                   context=printed)})
+    out = _sorted({**printed, "interop": document(designs, derivation, controller,
+                                                  context=printed)})
+    if controller is not None:
+        # the controller comments' words (units, whose impedances): the topology
+        # file's text, which the JSON carries as topology.units and control.impedances
+        out["control_text"] = {k: comment_text(v) for k, v in header_text(controller).items()}
+    return out
 
 
 def _control_context(designs: Designs, ctl) -> dict:
     """The force/impedance controller (``rfsea_gen.control``), printed."""
-    from .control import IMPEDANCES
 
     m = designs.model
     names = list(m.outputs)
@@ -177,7 +185,7 @@ def _control_context(designs: Designs, ctl) -> dict:
         "wc_hz": literal(ctl.gains.wc * hz), "wd_hz": literal(ctl.gains.wd * hz),
         "n_imp": iA.shape[0], "n_loop": lA.shape[0],
         "impedances": [{"name": k, "M_g": literal(v[0]), "B_g": literal(v[1]),
-                        "K_g": literal(v[2])} for k, v in IMPEDANCES.items()],
+                        "K_g": literal(v[2])} for k, v in ctl.impedance_gains.items()],
         "load_terms": terms(ctl.c_load, "measured", names),
         "imp_out": [{"index": i, "terms": terms(iC[i], "imp") + terms(iD[i], "load", ["x_l_"])}
                     for i in range(iC.shape[0])],

@@ -151,8 +151,6 @@ def document(designs: Designs, derivation, controller=None, context: dict | None
 
 
 def _control(ctl, nums) -> dict:
-    from .control import IMPEDANCES
-
     g, n = ctl.gains, ctl.nominal
     return {
         "sample_time": nums("control.sample_time", ctl.sample_time),
@@ -168,7 +166,7 @@ def _control(ctl, nums) -> dict:
         "impedance": _block(nums, "control.impedance", ctl.impedance),
         "loop": _block(nums, "control.loop", ctl.loop),
         "impedances": {k: dict(zip(("M_g", "B_g", "K_g"), nums("control.impedances", v)))
-                       for k, v in IMPEDANCES.items()},
+                       for k, v in ctl.impedance_gains.items()},
         "notes": list(_CONTROL_NOTES),
     }
 

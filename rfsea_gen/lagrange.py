@@ -43,7 +43,8 @@ from .errors import TopologyError
 from .topology import LAPLACE, Topology, time_derivative
 
 __all__ = ["Derivation", "derive", "kinematic_substitution",
-           "augmented_state_space", "expansion_bound", "SYMBOLIC_LIMIT", "SYMBOLIC_BUDGET"]
+           "augmented_state_space", "expansion_bound", "zero_root_multiplicity",
+           "SYMBOLIC_LIMIT", "SYMBOLIC_BUDGET"]
 
 #: Largest number of independent coordinates for which the symbolic state
 #: space and transfer matrix are formed with a dense adjugate.
@@ -407,6 +408,28 @@ def _transfer_matrix(mass, damping, stiffness, forcing, embedding):
     numerators = (embedding * independent).applyfunc(
         lambda e: sp.collect(sp.expand(e * scale), s))
     return numerators, denominator
+
+
+def zero_root_multiplicity(polynomial: sp.Expr) -> int:
+    """How many times ``s = 0`` is a root of a polynomial in ``s``.
+
+    It is the number of its trailing coefficients that are zero. In the
+    symbolic transfer matrix they are exact: a topology with no spring to
+    ground has the factor ``s`` in its denominator (the rigid-body pole),
+    which a numeric eigenvalue solver returns as ``1e-14`` or so. A
+    coefficient that vanishes only at some parameter values does not count.
+    The zero polynomial has no root to count: 0.
+    """
+    expanded = sp.expand(polynomial)
+    if expanded == 0:
+        return 0
+    coefficients = sp.Poly(expanded, LAPLACE).all_coeffs()
+    count = 0
+    for coefficient in reversed(coefficients):
+        if sp.expand(coefficient) != 0:
+            break
+        count += 1
+    return count
 
 
 def _check_units(top, lambdas, equations, reduced):

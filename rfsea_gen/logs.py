@@ -5,12 +5,13 @@ strictly increasing, finite) and, optionally, a second row of units such as
 ``s,N*m,rad,m`` (recognised as a first row with a cell that is not a number
 and no number but ``1``). Every other row is a sample.
 
-Units declare dimensions only, as in topology files (:mod:`rfsea_gen.units`):
-no scale factor is ever applied, so values must be in SI units. A column
+Units are read as in topology files (:mod:`rfsea_gen.units`): a column
 whose name has a known unit (``units=``; :func:`log_for` passes the
-topology's) must state a unit of that dimension or none; a prefixed or
-unknown unit (``mm``, ``deg``) is refused. Units of other columns are kept
-as text, unchecked. Every column but ``t`` is kept, so a reference column
+topology's, which are SI) must state a unit of that dimension or none, and
+its values are converted to SI (a column in ``mm`` or ``deg`` is scaled to
+``m`` or ``rad``; ``Log.units`` keeps the unit as written and
+``Log.factors`` the factor applied). An unknown unit is refused. Units of
+other columns are kept as text, unchecked and unscaled. Every column but ``t`` is kept, so a reference column
 (a load cell ``F_load``) comes along.
 
 An empty cell or ``nan`` is a missing sample (NaN), allowed in every column
@@ -24,14 +25,14 @@ from __future__ import annotations
 import csv
 import io
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .errors import DataError
 from .files import read_bytes_limited
-from .units import UnitError, format_dim, parse_unit
+from .units import UnitError, format_dim, parse_scaled_unit, parse_unit
 
 __all__ = ["Log", "MAX_LOG_BYTES", "SAMPLE_TIME_TOLERANCE", "parse_log", "read_log", "log_for",
            "read_data_text", "data_rows", "cell_number"]
@@ -61,6 +62,9 @@ class Log:
         The median of ``diff(t)``.
     jitter : float
         ``max |diff(t) - sample_time| / sample_time``.
+    factors : dict
+        Name -> the factor that took a column given in a scaled unit (``mm``,
+        ``deg``, ``ms``) to SI; columns already in SI are absent.
     """
 
     path: str
@@ -69,6 +73,7 @@ class Log:
     units: dict
     sample_time: float
     jitter: float
+    factors: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
         return self.t.size
@@ -165,10 +170,10 @@ def parse_log(text: str, path="<string>", needed=(), sample_time=None, units=Non
         if not any(header):
             raise DataError(path, "header", "the file is empty")
         _check_header(path, header, needed)
-        unit_texts, cells = _rows(path, reader, header, expected)
+        unit_texts, factors, cells = _rows(path, reader, header, expected)
     except csv.Error as err:
         raise DataError(path, f"row {reader.line_num}", f"CSV syntax error: {err}") from None
-    t = np.array(cells.pop("t"))
+    t = np.array(cells.pop("t")) * factors.get("t", 1.0)
     if t.size < 2:
         raise DataError(path, "file", f"needs at least two samples, has {t.size}")
     steps = np.diff(t)
@@ -178,8 +183,9 @@ def parse_log(text: str, path="<string>", needed=(), sample_time=None, units=Non
         raise DataError(path, "column t", f"the log's sample time is {ts:.6g} s but the "
                                           f"topology's is {sample_time:.6g} s (more than "
                                           f"{SAMPLE_TIME_TOLERANCE:.0%} apart)")
-    columns = {name: np.array(values) for name, values in cells.items()}
-    return Log(str(path), t, columns, unit_texts, ts, jitter)
+    columns = {name: np.array(values) * factors.get(name, 1.0)
+               for name, values in cells.items()}
+    return Log(str(path), t, columns, unit_texts, ts, jitter, factors)
 
 
 def _check_header(path, header, needed):
@@ -210,15 +216,16 @@ def data_rows(path, reader, header):
 
 
 def _rows(path, reader, header, expected):
-    """The unit texts and, per column, the list of values."""
-    units = {name: "" for name in header}
+    """The unit texts, the SI factors of scaled columns and, per column, the
+    list of values (as written)."""
+    units, factors = {name: "" for name in header}, {}
     cells = {name: [] for name in header}
     t = cells["t"]
     first = True
     for where, row in data_rows(path, reader, header):
         if first and _is_unit_row(row):
             first = False
-            units = _units(path, where, header, row, expected)
+            units, factors = _units(path, where, header, row, expected)
             continue
         first = False
         for name, cell in zip(header, row):
@@ -228,7 +235,7 @@ def _rows(path, reader, header, expected):
                                                         f"(got {t[-1]:g} after {t[-2]:g})")
     if not t:
         raise DataError(path, "file", "no data rows after the header")
-    return units, cells
+    return units, factors, cells
 
 
 def _is_unit_row(row) -> bool:
@@ -249,8 +256,9 @@ def _is_unit_row(row) -> bool:
 
 
 def _units(path, where, header, row, expected):
-    """The unit row's texts, each checked against the expected dimension."""
-    units = {}
+    """The unit row's texts, each checked against the expected dimension, and
+    the factor to SI of each known column given in a scaled unit."""
+    units, factors = {}, {}
     for name, cell in zip(header, row):
         text = units[name] = cell.strip()
         if not text or name not in expected:
@@ -258,15 +266,16 @@ def _units(path, where, header, row, expected):
         want, want_text = expected[name]
         key = f"{where}, column {name}"
         try:
-            dim = parse_unit(text)
+            unit = parse_scaled_unit(text)
         except UnitError as err:
             raise DataError(path, key, f"unit {text!r} is not accepted ({err}); give the "
-                                       f"values in {want_text}, the topology's SI unit (no "
-                                       "scale is applied)") from None
-        if dim != want:
-            raise DataError(path, key, f"unit {text!r} has dimension {format_dim(dim)}, "
+                                       f"values in {want_text}, the topology's SI unit") from None
+        if unit.dim != want:
+            raise DataError(path, key, f"unit {text!r} has dimension {format_dim(unit.dim)}, "
                                        f"the topology's {name} is in {want_text}")
-    return units
+        if not unit.is_si:
+            factors[name] = float(unit.factor)
+    return units, factors
 
 
 def cell_number(path, where, column, cell: str, missing: bool = False) -> float:

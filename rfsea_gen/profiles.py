@@ -1,21 +1,30 @@
-"""External-force profiles for the closed-loop XY stage.
+"""External-force profiles for the closed-loop application of a topology.
 
-A profile gives the external force on each of the two axes and a torque
-added to the command of each. The named ones (:data:`PROFILES`):
+A profile gives the external force on each axis of the application and a
+command added to the controller's on each. The axes are those of the file's
+``[control.stage]`` table (:class:`~rfsea_gen.topology.StageSpec`; the
+RFSEA's is the paper's two-axis XY stage), or one axis, ``x``, without one.
+Every force is in the estimated input's unit. The named ones
+(:data:`PROFILES`; :func:`profile_names` says which a controller has):
 
 ``paper-1``, ``paper-2``
-    the paper's cases (:data:`rfsea_gen.simulate.CASES`) on the x axis; the
-    y axis gets the force at half the amplitude and 90 degrees later (cosine);
+    the observer study's cases (:data:`rfsea_gen.simulate.CASES`) on the
+    first axis; a second axis gets the stage's ``second_share`` of the force,
+    a quarter period later (cosine);
 ``push``
-    a hand that pushes the free load to :data:`PUSH_SPEED` (x) and half of it
-    (y) after a smooth ramp (the paper's zero-force experiment);
+    with a stage ``push_speed``: a hand that pushes the free load to that
+    speed (the first axis) and ``second_share`` of it (the second) after a
+    smooth ramp (the paper's zero-force experiment);
 ``stepping``
-    a 70 kg person stepping in place on the stage.
+    with a ``[control.stage.stepping]`` table: a person stepping in place on
+    the stage (forces in N, so the estimated input must be a force).
 
-Any name ending in ``.csv`` is a CSV file with columns ``t`` and ``F_ext``
-(x), optionally ``F_ext_y`` (:func:`read_csv_profile`). A CSV force profile
-lasts at most ``MAX_PROFILE_DURATION`` = 600 s and at least
-``MIN_PROFILE_SAMPLES`` samples.
+Any name ending in ``.csv`` is a CSV file with a column ``t`` and one named
+after the estimated input (``F_ext`` for the RFSEA, ``tau_ext`` for a joint
+whose estimated input is so called) for the first axis, optionally
+``<force>_<axis>`` for a second axis (``F_ext_y``) (:func:`read_csv_profile`).
+A CSV force profile lasts at most ``MAX_PROFILE_DURATION`` = 600 s and at
+least ``MIN_PROFILE_SAMPLES`` samples.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ from __future__ import annotations
 import csv
 import io
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, Mapping
 
 import numpy as np
 
@@ -32,16 +41,15 @@ from .logs import read_data_text
 from .simulate import CASES
 
 if TYPE_CHECKING:
-    from .control import ControllerDesign
+    from .control import Signals
+    from .topology import SteppingSpec
 
-__all__ = ["Profile", "PROFILES", "PUSH_SPEED", "MAX_PROFILE_DURATION", "MIN_PROFILE_SAMPLES",
-           "profile", "read_csv_profile", "zero"]
+__all__ = ["Profile", "PROFILES", "MAX_PROFILE_DURATION", "MIN_PROFILE_SAMPLES",
+           "profile", "profile_names", "read_csv_profile", "zero"]
 
-#: The named profiles (besides a FILE.csv).
+#: Every named profile (besides a FILE.csv); ``push`` and ``stepping`` need a
+#: stage that describes them (:func:`profile_names`).
 PROFILES = ("paper-1", "paper-2", "push", "stepping")
-
-#: Speed of the pushing profile, m/s (the paper's zero-force experiment).
-PUSH_SPEED = 0.038
 
 #: Longest profile that is simulated, s (a CSV's last time): 600 s at 1 kHz
 #: is 600,001 samples per axis.
@@ -61,15 +69,15 @@ def zero(t):
 
 @dataclass(frozen=True)
 class Profile:
-    """External forces on the two axes and an additive motor torque (per axis), all
-    functions of time; ``settle`` is the time excluded from the error statistics."""
+    """External forces on the axes (``forces``: axis name -> function of time) and
+    an additive command (each axis), all functions of time; ``settle`` is the
+    time excluded from the error statistics."""
 
     name: str
     description: str
     duration: float
     settle: float
-    force_x: Callable
-    force_y: Callable
+    forces: Mapping[str, Callable]
     torque: Callable = zero
 
 
@@ -85,16 +93,18 @@ def _push(M_load, B_load, speed, ramp=0.5, start=0.2):
     return force
 
 
-def _stepping(body_mass=70.0, step_hz=1.8, lateral=0.06, ap=0.15, g=9.81):
-    """A 70 kg person stepping in place on the stage.
+def _stepping(spec: SteppingSpec):
+    """A person stepping in place on the stage.
 
-    Each step is a 0.4 s stance burst; the lateral force (x) alternates in sign
-    between the feet, a half sine of ``lateral * m g`` (41 N); the
-    anterior-posterior force (y) is one full sine of ``ap * m g`` (103 N),
-    braking then propulsion. These are typical walking ground-reaction
-    magnitudes (5-8 % and 15-20 % of body weight).
+    Each step is a 0.4 s stance burst; the lateral force (first axis)
+    alternates in sign between the feet, a half sine of ``lateral * m g``
+    (41 N for 70 kg and 0.06); the anterior-posterior force (second axis) is
+    one full sine of ``anterior_posterior * m g`` (103 N for 0.15), braking
+    then propulsion. These are typical walking ground-reaction magnitudes
+    (5-8 % and 15-20 % of body weight).
     """
-    period, stance = 1 / step_hz, 0.4
+    period, stance = 1 / spec.step_hz, 0.4
+    weight = spec.body_mass * spec.gravity
 
     def phase(t):
         t = np.asarray(t, float) - 0.5
@@ -103,64 +113,95 @@ def _stepping(body_mass=70.0, step_hz=1.8, lateral=0.06, ap=0.15, g=9.81):
         on = (t >= 0) & (s < 1)
         return k, np.where(on, s, 0.0), on
 
-    def fx(t):
+    def lateral(t):
         k, s, on = phase(t)
-        return np.where(on, lateral * body_mass * g * np.where(k % 2 == 0, 1, -1)
+        return np.where(on, spec.lateral * weight * np.where(k % 2 == 0, 1, -1)
                         * np.sin(np.pi * s), 0.0)
 
-    def fy(t):
+    def anterior_posterior(t):
         _, s, on = phase(t)
-        return np.where(on, -ap * body_mass * g * np.sin(2 * np.pi * s), 0.0)
-    return fx, fy
+        return np.where(on, -spec.anterior_posterior * weight * np.sin(2 * np.pi * s), 0.0)
+    return lateral, anterior_posterior
 
 
-def _paper(name: str, command: str) -> Profile:
-    """The paper's case ``name`` on x, at half the amplitude and 90 degrees later on y."""
+def _share(ctl: Signals) -> float:
+    return ctl.stage.second_share if ctl.stage is not None else 0.0
+
+
+def _paper(name: str, ctl: Signals) -> Profile:
+    """The case ``name`` on the first axis, the stage's share a quarter period later
+    on a second."""
     case = CASES[name]
     w = 2 * np.pi * case.force_hz
-    text = f"external force {case.force_amplitude:g} N at {case.force_hz:g} Hz"
+    share = _share(ctl)
+    text = f"external force {case.force_amplitude:g} {ctl.units.force} at {case.force_hz:g} Hz"
     if case.torque_amplitude:
-        text += f" and {case.torque_amplitude:g} at {case.torque_hz:g} Hz on {command}"
-    return Profile(name, text, case.duration, case.settle, case.force,
-                   lambda t: 0.5 * case.force_amplitude * np.cos(w * np.asarray(t, float)),
-                   case.torque)
+        text += (f" and {case.torque_amplitude:g} {ctl.units.command} at {case.torque_hz:g} Hz "
+                 f"on {ctl.command}")
+    forces = {ctl.axes[0]: case.force}
+    for axis in ctl.axes[1:]:
+        forces[axis] = (lambda t: share * case.force_amplitude * np.cos(w * np.asarray(t, float)))
+    return Profile(name, text, case.duration, case.settle, forces, case.torque)
 
 
-def profile(name: str, ctl: ControllerDesign) -> Profile:
-    """A named external-force profile (one of :data:`PROFILES`), or a CSV file (any
-    name ending in .csv).
+def _pushing(ctl: Signals) -> Profile:
+    speed, share, unit = ctl.stage.push_speed, _share(ctl), f"{ctl.units.load}/s"
+    speeds = dict(zip(ctl.axes, (speed, share * speed)))
+    text = ", ".join(f"{v:g} {unit} ({axis})" for axis, v in speeds.items())
+    return Profile("push", f"push to {text}: F = M_load v' + B_load v", 4.0, 1.5,
+                   {axis: _push(ctl.load_mass, ctl.load_damping, v)
+                    for axis, v in speeds.items()})
 
-    The y axis: the paper's cases get the x force at half the amplitude and
-    90 degrees later (cosine); ``push`` pushes y at half the speed; ``stepping``
-    has its own anterior-posterior force; a CSV its ``F_ext_y`` column (zero
-    when absent).
+
+def _person(ctl: Signals) -> Profile:
+    spec = ctl.stage.stepping
+    weight = spec.body_mass * spec.gravity
+    forces = dict(zip(ctl.axes, _stepping(spec)))
+    parts = [f"lateral {spec.lateral * weight:.0f} {ctl.units.force} bursts ({ctl.axes[0]})"]
+    if len(ctl.axes) > 1:
+        parts.append(f"anterior-posterior {spec.anterior_posterior * weight:.0f} "
+                     f"{ctl.units.force} ({ctl.axes[1]})")
+    return Profile("stepping", f"{spec.body_mass:g} kg person stepping at {spec.step_hz:g} "
+                   f"steps/s: {', '.join(parts)}", 6.0, 1.0, forces)
+
+
+def profile_names(ctl: Signals) -> tuple[str, ...]:
+    """The named profiles a controller's application has: the cases always,
+    ``push`` and ``stepping`` when its stage describes them."""
+    stage = ctl.stage
+    return (("paper-1", "paper-2") + (("push",) if stage and stage.push_speed else ())
+            + (("stepping",) if stage and stage.stepping else ()))
+
+
+def profile(name: str, ctl: Signals) -> Profile:
+    """A named external-force profile (one of :func:`profile_names`), or a CSV file
+    (any name ending in .csv), for the axes of ``ctl``'s application.
 
     Raises
     ------
     ControlError
-        At the controller's topology, key ``control.profile``: an unknown name.
+        At the controller's topology, key ``control.profile``: an unknown name,
+        or ``push``/``stepping`` for an application that does not describe them.
     DataError
         At the CSV file: see :func:`read_csv_profile`.
     """
     if name.lower().endswith(".csv"):
-        return read_csv_profile(name, ctl.sample_time)
-    if name in ("paper-1", "paper-2"):
-        return _paper(name, ctl.command)
-    if name == "push":
-        return Profile(name, f"push to {PUSH_SPEED} m/s (x) and {PUSH_SPEED / 2} m/s (y): "
-                       "F = M_load v' + B_load v", 4.0, 1.5,
-                       _push(ctl.load_mass, ctl.load_damping, PUSH_SPEED),
-                       _push(ctl.load_mass, ctl.load_damping, PUSH_SPEED / 2))
-    if name == "stepping":
-        fx, fy = _stepping()
-        return Profile(name, "70 kg person stepping at 1.8 steps/s: lateral 41 N bursts (x), "
-                       "anterior-posterior 103 N (y)", 6.0, 1.0, fx, fy)
+        return read_csv_profile(name, ctl.force, ctl.sample_time, ctl.axes)
+    if name in profile_names(ctl):
+        return {"push": _pushing, "stepping": _person}.get(name, lambda c: _paper(name, c))(ctl)
+    if name in PROFILES:
+        need = "push_speed" if name == "push" else "a [control.stage.stepping] table"
+        raise ControlError(ctl.path, "control.profile", f"profile {name!r} needs the "
+                           f"application's {need} in [control.stage] (this file's profiles: "
+                           f"{', '.join(profile_names(ctl))} or a FILE.csv)")
     raise ControlError(ctl.path, "control.profile", f"unknown profile {name!r} (one of "
-                       f"{', '.join(PROFILES)} or a FILE.csv)")
+                       f"{', '.join(profile_names(ctl))} or a FILE.csv)")
 
 
-def read_csv_profile(path: str, sample_time: float | None = None) -> Profile:
-    """A profile from a CSV with columns ``t`` and ``F_ext`` (x), optionally ``F_ext_y``.
+def read_csv_profile(path: str, force: str, sample_time: float | None = None,
+                     axes: tuple[str, ...] = ("x",)) -> Profile:
+    """A profile from a CSV with a column ``t`` and one named after the estimated
+    input ``force`` (the first axis), optionally ``<force>_<axis>`` for a second.
 
     The force is linear between the rows and held after the last one. The
     times must be finite, start at or after 0 and increase strictly; the last
@@ -182,11 +223,13 @@ def read_csv_profile(path: str, sample_time: float | None = None) -> Profile:
     except csv.Error as err:
         fail("file", f"not a CSV file ({err})")
     if not rows:
-        fail("file", "no data rows (need a header with t and F_ext)")
-    for need in ("t", "F_ext"):
+        fail("file", f"no data rows (need a header with t and {force})")
+    for need in ("t", force):
         if need not in header:
-            fail("header", f"missing column {need!r} (columns: {', '.join(map(str, header))})")
-    cols = ["t", "F_ext"] + (["F_ext_y"] if "F_ext_y" in header else [])
+            fail("header", f"missing column {need!r} (columns: {', '.join(map(str, header))}; "
+                           f"the force column is named after the estimated input {force})")
+    second = [f"{force}_{axis}" for axis in axes[1:] if f"{force}_{axis}" in header]
+    cols = ["t", force] + second
     data = np.empty((len(rows), len(cols)))
     for i, row in enumerate(rows):
         for j, c in enumerate(cols):
@@ -207,7 +250,9 @@ def read_csv_profile(path: str, sample_time: float | None = None) -> Profile:
     if sample_time is not None and t[-1] < MIN_PROFILE_SAMPLES * sample_time:
         fail(last, f"the profile lasts {t[-1]:g} s; it must span at least "
              f"{MIN_PROFILE_SAMPLES} samples ({MIN_PROFILE_SAMPLES * sample_time:g} s)")
-    fx, fy = data[:, 1], data[:, 2] if len(cols) == 3 else np.zeros(len(t))
+    columns = {axis: (data[:, cols.index(f"{force}_{axis}")] if f"{force}_{axis}" in cols
+                      else np.zeros(len(t))) for axis in axes[1:]}
+    columns = {axes[0]: data[:, 1], **columns}
     return Profile(path, f"CSV profile {path}", float(t[-1]), min(1.0, float(t[-1]) / 3),
-                   lambda s: np.interp(s, t, fx, left=fx[0]),
-                   lambda s: np.interp(s, t, fy, left=fy[0]))
+                   {axis: (lambda s, f=f: np.interp(s, t, f, left=f[0]))
+                    for axis, f in columns.items()})

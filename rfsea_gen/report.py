@@ -112,7 +112,20 @@ def _topology_section(d: Derivation) -> Section:
     s.table(["input", "unit", "acts on", "estimated"],
             [(u.name, u.unit_text, str(u.acts_on), "yes" if u.estimated else "no")
              for u in top.inputs])
+    if top.conversions:
+        s.text("The file gives these quantities in other units than SI; they were converted "
+               "at load, and every number in this report and in the generated code is SI:")
+        s.table(["quantity", "given", "SI", "factor"],
+                [(c.name, _given_text(c.given_value, c.given_unit),
+                  _given_text(c.si_value, c.si_unit),
+                  "per entry" if c.factor is None else f"{c.factor:.10g}")
+                 for c in top.conversions])
     return s
+
+
+def _given_text(value, unit) -> str:
+    """A value and its unit, or the unit alone (a coordinate's, an input's)."""
+    return unit if value is None else f"{value:g} {unit}"
 
 
 def _derivation_section(d: Derivation) -> Section:
@@ -242,19 +255,29 @@ _GAIN_NAMES = {"kp": "feedback gain k_p", "kd": "derivative gain k_d [s]",
 
 
 def _control_section(act, figures) -> Section:
-    from .control import mode
-    from .profiles import profile
+    from .profiles import profile, profile_names
     from .stage import figure, simulate_stage
 
     model, designs, ctl = act.model, act.observers, act.controller
-    s = Section("7. Force and impedance control of the XY stage")
+    stage = act.topology.control.stage if act.topology.control is not None else None
+    s = Section("7. Force and impedance control"
+                + (f" of the {stage.name.upper()} stage" if stage is not None else ""))
     if ctl is None:
         s.text(f"This topology has no controller: {act.controller_note}")
         return s
+    axes = (f"The {len(ctl.axes)} axes of the stage ({stage.description or stage.name}) are "
+            "independent instances of the topology" if stage is not None and len(ctl.axes) > 1
+            else "One axis, the topology itself, is simulated")
     s.text("Inner spring-force loop (feedforward, feedback, disturbance observer on a "
            "nominal model) and the outer impedance law F_r = M_g x_l'' + B_g x_l' + K_g x_l. "
-           "Both axes are independent instances of the topology; every mode's closed loop "
-           "is checked for stability before it is simulated.")
+           f"{axes}; every mode's closed loop is checked for stability before it is simulated.")
+    u = ctl.units
+    origin = ("scaled from the plant (no [control.impedance] table)" if ctl.scaled
+              else "from the topology file's [control.impedance] tables")
+    s.text(f"Impedance targets, {origin}, in {u.mass}, {u.damping} and {u.stiffness}:")
+    s.table(["mode", f"M_g [{u.mass}]", f"B_g [{u.damping}]", f"K_g [{u.stiffness}]"],
+            [(f"impedance-{t.name}", f"{t.mass:.6g}", f"{t.damping:.6g}", f"{t.stiffness:.6g}")
+             for t in ctl.impedances])
     n = ctl.nominal
     s.text(f"The controller drives {ctl.command} and controls the static estimate of "
            f"{ctl.force}; the load coordinate is {ctl.load}. Nominal model P_n(s) = "
@@ -262,14 +285,17 @@ def _control_section(act, figures) -> Section:
            f"w_n = {n.wn / (2 * math.pi):.4g} Hz, zeta_n = {n.zeta:.3g}.")
     s.table(["design value", "value"],
             [(_GAIN_NAMES[k], f"{v:.6g}") for k, v in sorted(asdict(ctl.gains).items())]
-            + [("load mass (uncompensated)", f"{ctl.load_mass:.6g}"),
-               ("load damping (uncompensated)", f"{ctl.load_damping:.6g}")])
+            + [(f"load mass (uncompensated) [{u.mass}]", f"{ctl.load_mass:.6g}"),
+               (f"load damping (uncompensated) [{u.damping}]", f"{ctl.load_damping:.6g}")])
     rows = []
-    for name, profile_name in (("zero-force", "push"), ("impedance-low", "stepping"),
-                               ("impedance-middle", "stepping"),
-                               ("impedance-high", "stepping")):
-        result = simulate_stage(designs, ctl, model, mode(name), profile(profile_name, ctl))
-        if name in ("zero-force", "impedance-middle"):
+    available = profile_names(ctl)
+    push = "push" if "push" in available else "paper-1"
+    stepping = "stepping" if "stepping" in available else "paper-1"
+    impedances = [f"impedance-{t.name}" for t in ctl.impedances]
+    shown = {"zero-force", impedances[len(impedances) // 2]}
+    for name, profile_name in [("zero-force", push)] + [(m, stepping) for m in impedances]:
+        result = simulate_stage(designs, ctl, model, ctl.mode(name), profile(profile_name, ctl))
+        if name in shown:
             key = f"control_{name.replace('-', '_')}"
             figures[key] = figure(result, f"{model.name}: {name}, {profile_name}")
             s.figure(key, f"{name} control, {profile_name} profile: true and estimated "

@@ -168,8 +168,8 @@ TEMPLATE_NAMES = _words("""
     INPUTS KF_BOUND KF_REST KalmanFilter L LIMITS LOOP_A LOOP_B LOOP_C LOOP_D MEASURED
     REF_LIMIT REST_IMP REST_LOOP STATES STATUS_INPUT STATUS_INVALID STATUS_MEASUREMENT
     STATUS_RANGE STATUS_STATE TS ValueError abs all any ctl d efo estimate estimate_k
-    flag inputs kf len logs max measured np range ref self status tau u v x xi y zc zi
-    zip INT32_C INT64_C int32_t int64_t uint32_t
+    flag gains inputs kf len logs max measured np range ref self status tau u v x xi y zc
+    zi zip INT32_C INT64_C int32_t int64_t uint32_t uint_least8_t
 """)
 
 #: Names the generator itself uses (expressions, the Laplace variable, the
@@ -186,12 +186,14 @@ GENERATED_NAMES = _words("""
 PREFIXED = _words("""
     ctl_init ctl_rest_from ctl_step ctl_t efo_init efo_init_from efo_step efo_t kf_init
     kf_init_from kf_predict kf_step kf_t kf_update real
+    kf_default_gains kf_gains_t kfg_init kfg_init_from kfg_predict kfg_step kfg_update
     CAT CONTROL_H CTL_HIGH_B_G CTL_HIGH_K_G CTL_HIGH_M_G CTL_IMPEDANCE CTL_LOW_B_G
     CTL_LOW_K_G CTL_LOW_M_G CTL_MIDDLE_B_G CTL_MIDDLE_K_G CTL_MIDDLE_M_G CTL_OPEN
     CTL_REF_LIMIT CTL_STATUS_INVALID CTL_STATUS_MODE CTL_STATUS_RANGE CTL_STATUS_STATE
-    CTL_ZERO_FORCE FINITE KIND_double KIND_float LIT N_STATES OBSERVER_H REAL
+    CTL_ZERO_FORCE FINITE INLINE KIND_double KIND_float LIT N_STATES OBSERVER_H REAL
     REAL_DEFINED STATUS_INPUT STATUS_MEASUREMENT STATUS_RANGE STATUS_STATE TS
-    kfq_init kfq_init_from kfq_step kfq_t OBSERVER_Q_H Q_EST_LSB Q_EST_MAX Q_INLINE
+    kfq_init kfq_init_from kfq_step kfq_t efoq_init efoq_init_from efoq_step efoq_t
+    OBSERVER_Q_H Q_EST_LSB Q_EST_MAX Q_INLINE
     Q_N_STATES Q_STATUS_INPUT Q_STATUS_RANGE Q_STATUS_STATE Q_WIDE_MULTIPLY
 """)
 

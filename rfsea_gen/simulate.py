@@ -99,7 +99,7 @@ class SimulationResult:
     estimates: Estimates       # each estimate at each sample
     measurements: np.ndarray   # quantised samples, (n_samples, n_measured)
     rms: Estimates             # RMS error of each estimate after the settling time
-    force_name: str = "F_ext"  # the estimated input the estimates are of
+    force_name: str = ""       # the estimated input the estimates are of
     force_unit: str = ""       # its unit, as the topology writes it
 
 

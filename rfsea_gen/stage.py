@@ -1,7 +1,10 @@
-"""Closed-loop simulation of the two-axis XY stage under force or impedance control.
+"""Closed-loop simulation of a topology's application under force or impedance control.
 
-Each axis is an independent instance of the topology, driven by the
-controller of :mod:`rfsea_gen.control` and watched by both observers.
+The application is the file's ``[control.stage]`` table (the RFSEA's is the
+paper's two-axis XY stage), or one axis, ``x``, without one. Each axis is an
+independent instance of the topology, driven by the controller of
+:mod:`rfsea_gen.control` (or, in ``open`` mode, by the reference itself: no
+controller design is needed) and watched by both observers.
 
 Plant and digital part
     The torque is held over each sample (zero-order hold), the encoders are
@@ -27,7 +30,7 @@ from typing import Callable
 
 import numpy as np
 
-from .control import ControllerDesign, Mode, StateSpaceBlock, check_stability, controller_matrices
+from .control import Mode, Signals, StateSpaceBlock, check_stability, controller_matrices
 from .errors import ControlError
 from .estimates import Estimates, error_statistics, estimates_figure
 from .model import Model
@@ -58,10 +61,10 @@ class Excitation:
     reference: Callable | None = None
 
     @classmethod
-    def of(cls, prof: Profile, axis: str = "x", **changes) -> "Excitation":
-        """The excitation of one axis (``"x"`` or ``"y"``) of a profile; ``changes``
+    def of(cls, prof: Profile, axis: str | None = None, **changes) -> "Excitation":
+        """The excitation of one axis of a profile (its first when None); ``changes``
         replace its fields (e.g. ``duration``)."""
-        force = {"x": prof.force_x, "y": prof.force_y}[axis]
+        force = prof.forces[axis if axis is not None else next(iter(prof.forces))]
         return replace(cls(force, prof.duration, prof.settle, prof.torque), **changes)
 
 
@@ -98,11 +101,11 @@ class AxisResult:
     settle: float
     rms: Estimates
     mean_error: Estimates
-    force_name: str = "F_ext"   # the estimated input
+    force_name: str = ""        # the estimated input
     force_unit: str = ""        # its unit, as the topology writes it
 
 
-def _digital(ctl: ControllerDesign, designs: Designs, m: Mode) -> StateSpaceBlock:
+def _digital(ctl: Signals, designs: Designs, m: Mode) -> StateSpaceBlock:
     """Controller and both observers as one discrete system.
 
     State ``[zi, zc, x_kf, xi_efo]``; inputs ``[ref, tau_add, y]``; outputs
@@ -142,10 +145,12 @@ def _digital(ctl: ControllerDesign, designs: Designs, m: Mode) -> StateSpaceBloc
     return StateSpaceBlock(A, B, C, D)
 
 
-def simulate_axis(designs: Designs, ctl: ControllerDesign, plant: Model, m: Mode,
+def simulate_axis(designs: Designs, ctl: Signals, plant: Model, m: Mode,
                   excitation: Excitation, options: SimulationOptions = SimulationOptions(),
                   axis: str = "x", progress=None) -> AxisResult:
-    """Closed-loop run of one axis of ``plant`` under the controller ``ctl`` in mode ``m``.
+    """Closed-loop run of one axis of ``plant`` under the controller ``ctl`` in mode ``m``
+    (a :class:`~rfsea_gen.control.ControllerDesign`; plain
+    :class:`~rfsea_gen.control.Signals` for ``open`` mode).
 
     ``progress(done, total, text)``, if given, is called after each chunk of
     samples (:mod:`rfsea_gen.progress`): ``done`` samples of ``total``.
@@ -240,15 +245,15 @@ def _run_ivp(sp: SampledPlant, digital: StateSpaceBlock, exo, force, T, steps,
     return X, Y, Wst
 
 
-def simulate_stage(designs: Designs, ctl: ControllerDesign, plant: Model, m: Mode,
+def simulate_stage(designs: Designs, ctl: Signals, plant: Model, m: Mode,
                    prof: Profile, options: SimulationOptions = SimulationOptions(),
                    progress=None) -> dict[str, AxisResult]:
-    """Both axes of the XY stage (two independent instances of the topology), after
-    :func:`~rfsea_gen.control.check_stability` (which raises a ControlError for an
-    unstable loop). ``progress(done, total, text)``, if given, counts the samples
-    of both axes together (:mod:`rfsea_gen.progress`)."""
+    """Every axis of the application (``ctl.axes``: independent instances of the
+    topology), after :func:`~rfsea_gen.control.check_stability` (which raises a
+    ControlError for an unstable loop). ``progress(done, total, text)``, if
+    given, counts the samples of all axes together (:mod:`rfsea_gen.progress`)."""
     check_stability(ctl, plant, designs, m)
-    axes = ("x", "y")
+    axes = tuple(prof.forces)
     return {axis: simulate_axis(designs, ctl, plant, m, Excitation.of(prof, axis), options,
                                 axis=axis, progress=part(progress, k, len(axes)))
             for k, axis in enumerate(axes)}

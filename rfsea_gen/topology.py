@@ -17,6 +17,7 @@ import math
 import re
 import tomllib
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -34,6 +35,11 @@ __all__ = [
     "Input",
     "Reference",
     "ObserverSpec",
+    "Conversion",
+    "ControlSpec",
+    "ImpedanceTarget",
+    "StageSpec",
+    "SteppingSpec",
     "Topology",
     "load",
     "loads",
@@ -60,13 +66,16 @@ RESERVED_PREFIXES = ("lambda_",)
 
 TOP_KEYS = {
     "topology", "parameters", "coordinates", "energy", "constraints",
-    "inputs", "model", "definitions", "references", "observer",
+    "inputs", "model", "definitions", "references", "observer", "control",
 }
 REFERENCE_KINDS = ("equation", "entry", "denominator", "transfer")
 
 
 @dataclass(frozen=True)
 class Parameter:
+    """A parameter: ``value`` in SI, in ``unit_text``; ``given_value`` and
+    ``given_unit`` as the file wrote them when that was not SI (``22000 g``)."""
+
     name: str
     symbol: sp.Symbol
     value: float
@@ -74,10 +83,23 @@ class Parameter:
     unit_text: str
     description: str
     fixed: bool
+    given_value: float | None = None
+    given_unit: str = ""
+    #: a value in ``given_unit`` times ``factor`` is the SI value (exact)
+    factor: Fraction = Fraction(1)
+
+    def in_given_unit(self, value: float) -> float:
+        """An SI value of this parameter in the unit the file writes it in."""
+        if self.factor == 1:
+            return value
+        return _units.Unit(self.given_unit, self.unit, self.factor, self.unit_text).from_si(value)
 
 
 @dataclass(frozen=True)
 class Coordinate:
+    """A generalised coordinate: its states are in the SI ``unit_text``
+    (``m``, ``rad``) whatever unit the file declares (``given_unit``: ``mm``)."""
+
     name: str
     symbol: sp.Symbol
     velocity: sp.Symbol
@@ -85,10 +107,15 @@ class Coordinate:
     unit: Any
     unit_text: str
     description: str
+    given_unit: str = ""
+    factor: Fraction = Fraction(1)
 
 
 @dataclass(frozen=True)
 class Input:
+    """An input (generalised force), in the SI ``unit_text`` (``given_unit``:
+    as declared, when that was not SI)."""
+
     name: str
     symbol: sp.Symbol
     unit: Any
@@ -96,6 +123,31 @@ class Input:
     acts_on: sp.Expr
     estimated: bool
     description: str
+    given_unit: str = ""
+    factor: Fraction = Fraction(1)
+
+
+@dataclass(frozen=True)
+class Conversion:
+    """A quantity the file gives in a unit other than SI, and what it became.
+
+    ``name`` is the file's key (``parameters.M_l``, ``coordinates.x_s``,
+    ``observer.sensors.x_s.step``); a coordinate or an input has a unit but
+    no value (``given_value`` and ``si_value`` None). ``factor`` is the SI
+    value of one ``given_unit`` (squared for a noise intensity).
+    """
+
+    name: str
+    given_unit: str
+    si_unit: str
+    factor: float | None   # None for a matrix: each entry has its own
+    given_value: float | None = None
+    si_value: float | None = None
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "given_value": self.given_value,
+                "given_unit": self.given_unit, "si_value": self.si_value,
+                "si_unit": self.si_unit, "factor": self.factor}
 
 
 @dataclass(frozen=True)
@@ -169,12 +221,17 @@ class Topology:
     source_sha256: str
     raw: Mapping[str, Any] = field(repr=False)
     source_text: str = field(default="", repr=False)
+    #: the ``[control]`` section, or None (the controller then scales its defaults)
+    control: "ControlSpec | None" = None
+    #: every quantity the file gives in a unit other than SI, converted at load
+    conversions: tuple[Conversion, ...] = ()
 
     def coordinate(self, name: str) -> Coordinate:
         return next(c for c in self.coordinates if c.name == name)
 
     def unit_text(self, name: str) -> str:
-        """The unit, as written in the file, of a coordinate, input or parameter."""
+        """The SI unit of a coordinate, input or parameter (as written when the
+        file gives it in SI; ``m`` for a coordinate declared in ``mm``)."""
         return next(x.unit_text for x in (*self.coordinates, *self.inputs, *self.parameters)
                     if x.name == name)
 
@@ -213,6 +270,7 @@ class Topology:
         for name in overrides:
             if name not in {p.name for p in self.parameters}:
                 raise TopologyError(self.path, f"parameters.{name}", "no such parameter")
+        overrides = self.in_file_units(overrides)
         if not self.source_text:  # built from tables, not from a file's text
             raw = _copy_tables(self.raw)
             for name, value in overrides.items():
@@ -220,6 +278,14 @@ class Topology:
             return _build(self.path, raw, self.source_sha256)
         return loads(replace_values(self.source_text, overrides, self.path, digits=None),
                      self.path)
+
+
+    def in_file_units(self, values: Mapping[str, float]) -> dict[str, float]:
+        """SI parameter values (``--param``, identified values) in the units the
+        file writes them in, to be written into its text."""
+        given = {p.name: p for p in self.parameters}
+        return {name: given[name].in_given_unit(value) if name in given else value
+                for name, value in values.items()}
 
 
 def _copy_tables(table):
@@ -305,6 +371,7 @@ class _Reader:
 
     def __init__(self, path):
         self.path = path
+        self.conversions: list[Conversion] = []
 
     def fail(self, key, message):
         raise TopologyError(self.path, key, message)
@@ -411,12 +478,42 @@ class _Reader:
         return parsed
 
     def unit(self, key, text):
+        """The dimension of a unit that needs no scale (``mm`` is refused)."""
         if not isinstance(text, str):
             self.fail(key, "missing unit string")
         try:
             return _units.parse_unit(text)
         except _units.UnitError as err:
             self.fail(key, str(err))
+
+    def scaled_unit(self, key, text):
+        """A :class:`~rfsea_gen.units.Unit`: dimension and factor to SI."""
+        if not isinstance(text, str):
+            self.fail(key, "missing unit string")
+        try:
+            return _units.parse_scaled_unit(text)
+        except _units.UnitError as err:
+            self.fail(key, str(err))
+
+    def to_si(self, key, value, unit, power=1, label=None, per=""):
+        """``value`` given in ``unit`` (to ``power``, times ``per``: ``"/s"``) in
+        SI, recorded as a conversion under ``label`` (default ``key``) when it is
+        not SI already."""
+        if value is None or unit.is_si:
+            return value
+        si = unit.to_si(value, power)
+        if not math.isfinite(si) or (si == 0) != (value == 0):
+            self.fail(key, f"{value:g} {unit.text} is out of range in SI ({si:g} "
+                           f"{unit.si_text})")
+        self.conversions.append(Conversion(
+            label or key, _power_unit(unit.text, power) + per,
+            _power_unit(unit.si_text, power) + per, float(unit.factor ** power), value, si))
+        return si
+
+    def unit_conversion(self, key, unit):
+        """Record that a coordinate's or input's states are in SI, not ``unit``."""
+        if not unit.is_si:
+            self.conversions.append(Conversion(key, unit.text, unit.si_text, float(unit.factor)))
 
     def dimension(self, key, expression, dims, expected=None, what=""):
         try:
@@ -427,6 +524,13 @@ class _Reader:
             self.fail(key, f"{what} has dimension {_units.format_dim(found)}, "
                            f"expected {_units.format_dim(expected)}")
         return found
+
+
+def _power_unit(text: str, power: int) -> str:
+    """``text`` to ``power`` (``(N)^2`` for a noise intensity's variance)."""
+    if power == 1:
+        return text
+    return f"({text})^{power}" if any(c in text for c in "*/^") else f"{text}^{power}"
 
 
 MAX_TEXT_LENGTH = 400
@@ -569,12 +673,14 @@ def _build(path, raw, sha256) -> Topology:
     dims.update({u.symbol: u.unit for u in inputs})
     references = _references(r, raw, names, coordinates, parameters, inputs)
     observer = _observer(r, raw, coordinates, inputs, measured)
+    control = _control(r, raw, inputs, dims)
     return Topology(
         path=str(path), name=name, description=r.text(raw, "topology.description"),
         assumptions=tuple(assumptions), parameters=parameters, coordinates=coordinates,
         inputs=inputs, kinetic=kinetic, potential=potential, dissipation=dissipation,
         constraints=constraints, independent=independent, measured=measured,
         references=references, observer=observer, source_sha256=sha256, raw=raw,
+        control=control, conversions=tuple(r.conversions),
     )
 
 
@@ -594,11 +700,15 @@ def _parameters(r, raw, taken, names):
             r.fail(f"{key}.value", f"must be positive (got {value:g}); set positive = false "
                                    "if a non-positive value is meant")
         unit_text = r.string(raw, f"{key}.unit")
+        unit = r.scaled_unit(f"{key}.unit", unit_text)
+        si_value = r.to_si(f"{key}.value", value, unit, label=key)
         positive = r.boolean(raw, f"{key}.positive", True)
         symbol = sp.Symbol(pname, positive=True) if positive else sp.Symbol(pname, real=True)
-        out.append(Parameter(pname, symbol, value, r.unit(f"{key}.unit", unit_text), unit_text,
+        given = {} if unit.is_si else {"given_value": value, "given_unit": unit_text,
+                                       "factor": unit.factor}
+        out.append(Parameter(pname, symbol, si_value, unit.dim, unit.si_text,
                              r.text(raw, f"{key}.description"),
-                             r.boolean(raw, f"{key}.fixed")))
+                             r.boolean(raw, f"{key}.fixed"), **given))
         taken[pname], names[pname] = "parameter", symbol
     return tuple(out)
 
@@ -614,12 +724,13 @@ def _coordinates(r, raw, taken, names):
         if not isinstance(spec, dict):
             r.fail(key, "must be a table with unit and description")
         r.keys(raw, key, {"unit", "description"})
-        unit_text = r.string(raw, f"{key}.unit")
+        unit = r.scaled_unit(f"{key}.unit", r.string(raw, f"{key}.unit"))
+        r.unit_conversion(key, unit)
         out.append(Coordinate(cname, sp.Symbol(cname, real=True),
                               sp.Symbol(cname + "_dot", real=True),
                               sp.Symbol(cname + "_ddot", real=True),
-                              r.unit(f"{key}.unit", unit_text), unit_text,
-                              r.text(raw, f"{key}.description")))
+                              unit.dim, unit.si_text, r.text(raw, f"{key}.description"),
+                              **_given(unit)))
         taken[cname], names[cname] = "coordinate", out[-1].symbol
     return tuple(out)
 
@@ -636,8 +747,9 @@ def _inputs(r, raw, taken, names, coordinates, dims):
         if not isinstance(spec, dict):
             r.fail(key, "must be a table with unit, acts_on and description")
         r.keys(raw, key, {"unit", "acts_on", "estimated", "description"})
-        unit_text = r.string(raw, f"{key}.unit")
-        unit = r.unit(f"{key}.unit", unit_text)
+        scaled = r.scaled_unit(f"{key}.unit", r.string(raw, f"{key}.unit"))
+        r.unit_conversion(key, scaled)
+        unit = scaled.dim
         # acts_on may use parameters too (a lever arm), but not other inputs
         acts_on = r.expression(f"{key}.acts_on", _dig(raw, f"{key}.acts_on"),
                                _without_inputs(names, raw))
@@ -646,10 +758,16 @@ def _inputs(r, raw, taken, names, coordinates, dims):
         symbol = sp.Symbol(uname, real=True)
         r.dimension(f"{key}.acts_on", symbol * acts_on, {**dims, symbol: unit}, energy,
                     f"the virtual work {uname}*({acts_on})")
-        out.append(Input(uname, symbol, unit, unit_text, acts_on,
-                         r.boolean(raw, f"{key}.estimated"), r.text(raw, f"{key}.description")))
+        out.append(Input(uname, symbol, unit, scaled.si_text, acts_on,
+                         r.boolean(raw, f"{key}.estimated"), r.text(raw, f"{key}.description"),
+                         **_given(scaled)))
         taken[uname], names[uname] = "input", symbol
     return tuple(out)
+
+
+def _given(unit):
+    """The ``given_unit`` and ``factor`` fields of a coordinate or input."""
+    return {} if unit.is_si else {"given_unit": unit.text, "factor": unit.factor}
 
 
 def _energies(r, raw, names, coordinates, dims):
@@ -867,16 +985,25 @@ def _observer(r, raw, coordinates, inputs, measured):
         r.fail(f"{base}.q_filter.cutoff_hz", f"{cutoff:g} Hz is not below the Nyquist "
                                              f"frequency {0.5 / sample_time:g} Hz")
     steps, limits = _sensors(r, raw, f"{base}.sensors", coordinates, measured)
+    units = {x.name: _unit_of(x) for x in (*coordinates, *inputs)}
     if r.table(raw, f"{base}.noise", required=False):
         r.keys(raw, f"{base}.noise", {"random_walk", "input", "process", "measurement"})
     estimated = [u.name for u in inputs if u.estimated]
     known = [u.name for u in inputs if not u.estimated]
-    walk = _intensities(r, raw, f"{base}.noise.random_walk", estimated, "estimated input")
+    walk = _intensities(r, raw, f"{base}.noise.random_walk", estimated, "estimated input",
+                        units, "/s")
     for name in estimated:
         walk.setdefault(name, None)
-    inputs_noise = _intensities(r, raw, f"{base}.noise.input", known, "known input")
-    process = _matrix(r, raw, f"{base}.noise.process")
-    measurement = _matrix(r, raw, f"{base}.noise.measurement")
+    inputs_noise = _intensities(r, raw, f"{base}.noise.input", known, "known input", units,
+                                "*s")
+    independent = _dig(raw, "model.independent")
+    # the states x = [q; q'; estimated inputs] and the outputs y (measured q), in SI
+    state_units = [units[q] for q in (*independent, *independent, *estimated)]
+    process = _matrix_to_si(r, f"{base}.noise.process",
+                            _matrix(r, raw, f"{base}.noise.process"), state_units)
+    measurement = _matrix_to_si(r, f"{base}.noise.measurement",
+                                _matrix(r, raw, f"{base}.noise.measurement"),
+                                [units[y] for y in measured])
     missing = [n for n, v in walk.items() if v is None]
     if missing and process is None:
         r.fail(f"{base}.noise.random_walk", f"give the random-walk intensity of {missing[0]} "
@@ -886,11 +1013,33 @@ def _observer(r, raw, coordinates, inputs, measured):
                         sensor_steps=steps, sensor_limits=limits, random_walk={k: v for k, v in walk.items()
                                                          if v is not None},
                         input_noise=inputs_noise, process=process, measurement=measurement,
-                        **_fixed(r, raw, f"{base}.fixed", known))
+                        **_fixed(r, raw, f"{base}.fixed", known, estimated, units))
 
 
-def _fixed(r, raw, key, known):
-    """``[observer.fixed]``: the integer observers' full scales, as ObserverSpec fields."""
+def _unit_of(x):
+    """The :class:`~rfsea_gen.units.Unit` a coordinate or input is declared in."""
+    return _units.Unit(x.given_unit or x.unit_text, x.unit, x.factor, x.unit_text)
+
+
+def _matrix_to_si(r, key, matrix, units):
+    """A covariance over quantities in ``units`` (given units) in SI: entry
+    ``(i, j)`` times ``factor_i * factor_j``. Left as it is when its size is
+    wrong (the observer design refuses it, naming the size it needs)."""
+    if matrix is None or len(matrix) != len(units) or all(u.is_si for u in units):
+        return matrix
+    out = tuple(tuple(float(Fraction(v) * ui.factor * uj.factor) for v, uj in zip(row, units))
+                for row, ui in zip(matrix, units))
+    if not all(math.isfinite(v) for row in out for v in row):
+        r.fail(key, "out of range once converted to SI units")
+    r.conversions.append(Conversion(
+        key, "given units (" + ", ".join(u.text for u in units) + ")",
+        "SI (" + ", ".join(u.si_text for u in units) + ")", None))
+    return out
+
+
+def _fixed(r, raw, key, known, estimated, units):
+    """``[observer.fixed]``: the integer observers' full scales, as ObserverSpec
+    fields, in SI (given in the inputs' units)."""
     if not r.table(raw, key, required=False):
         return {}
     r.keys(raw, key, {"inputs", "estimate"})
@@ -898,10 +1047,18 @@ def _fixed(r, raw, key, known):
     for name in r.table(raw, f"{key}.inputs", required=False):
         if name not in known:
             r.fail(f"{key}.inputs.{name}", "is not a known input")
-        inputs[name] = _full_scale(r, raw, f"{key}.inputs.{name}")
+        inputs[name] = r.to_si(f"{key}.inputs.{name}",
+                               _full_scale(r, raw, f"{key}.inputs.{name}"), units[name])
     estimate = None
     if _dig(raw, f"{key}.estimate") is not None:
+        # one full scale for every estimated input: in their one unit
+        given = {units[name].text for name in estimated}
+        if len(given) > 1:
+            r.fail(f"{key}.estimate", "the estimated inputs are declared in different units "
+                                      f"({', '.join(sorted(given))}): declare them in one")
         estimate = _full_scale(r, raw, f"{key}.estimate")
+        if estimated:
+            estimate = r.to_si(f"{key}.estimate", estimate, units[estimated[0]])
     return {"fixed_inputs": inputs, "fixed_estimate": estimate}
 
 
@@ -925,10 +1082,11 @@ def _sensors(r, raw, key, coordinates, measured):
             r.fail(where, "is not a measured coordinate")
         if not isinstance(spec, dict):
             r.fail(where, "must be a table with step, or range with counts or bits")
-        r.keys(raw, where, {"step", "range", "counts", "bits", "limit", "description"})
-        step = r.number(raw, f"{where}.step", required=False)
+        r.keys(raw, where, {"step", "range", "counts", "bits", "limit", "unit", "description"})
+        unit = _sensor_unit(r, raw, where, next(c for c in coordinates if c.name == name))
+        step = r.to_si(f"{where}.step", r.number(raw, f"{where}.step", required=False), unit)
         if step is None:
-            span = r.number(raw, f"{where}.range")
+            span = r.to_si(f"{where}.range", r.number(raw, f"{where}.range"), unit)
             counts = _dig(raw, f"{where}.counts")
             bits = _dig(raw, f"{where}.bits")
             if (counts is None) == (bits is None):
@@ -941,7 +1099,7 @@ def _sensors(r, raw, key, coordinates, measured):
         if not 1e-15 <= step <= 1e6:
             r.fail(where, f"the quantisation step must be between 1e-15 and 1e6 (got {step:g})")
         steps[name] = step
-        limits[name] = _sensor_limit(r, raw, f"{where}.limit", step)
+        limits[name] = _sensor_limit(r, raw, f"{where}.limit", step, unit)
     for name in measured:
         if name not in steps:
             r.fail(f"{key}.{name}", "missing: every measured coordinate needs its sensor's "
@@ -955,9 +1113,23 @@ DEFAULT_LIMIT_COUNTS = 2**31
 _LARGEST_LIMIT = 1e30
 
 
-def _sensor_limit(r, raw, key, step):
-    """The largest |value| a sensor reports (its coordinate's unit): ``limit`` or the default."""
-    limit = r.number(raw, key, required=False)
+def _sensor_unit(r, raw, key, coordinate):
+    """The unit of a sensor table's numbers: its ``unit`` key, which must have its
+    coordinate's dimension, or the unit the coordinate is declared in."""
+    text = _dig(raw, f"{key}.unit")
+    if text is None:
+        return _unit_of(coordinate)
+    unit = r.scaled_unit(f"{key}.unit", r.string(raw, f"{key}.unit"))
+    if unit.dim != coordinate.unit:
+        r.fail(f"{key}.unit", f"{text!r} has dimension {_units.format_dim(unit.dim)}, but "
+                              f"{coordinate.name} is in {coordinate.unit_text}")
+    return unit
+
+
+def _sensor_limit(r, raw, key, step, unit):
+    """The largest |value| a sensor reports, in SI: ``limit`` (given in the
+    sensor's unit) or the default."""
+    limit = r.to_si(key, r.number(raw, key, required=False), unit)
     if limit is None:
         return DEFAULT_LIMIT_COUNTS * step
     if limit <= 0:
@@ -969,7 +1141,9 @@ def _sensor_limit(r, raw, key, step):
     return limit
 
 
-def _intensities(r, raw, key, allowed, what):
+def _intensities(r, raw, key, allowed, what, units, per):
+    """Noise intensities by input, in SI: given in the input's unit squared
+    (per second or times a second: the second is SI either way)."""
     table = r.table(raw, key, required=False)
     out = {}
     for name in table:
@@ -978,7 +1152,8 @@ def _intensities(r, raw, key, allowed, what):
         value = r.number(raw, f"{key}.{name}")
         if value < 0:
             r.fail(f"{key}.{name}", f"a noise intensity cannot be negative (got {value:g})")
-        out[name] = value
+        out[name] = value if value == 0 else r.to_si(f"{key}.{name}", value, units[name], 2,
+                                                     per=per)
     return out
 
 
@@ -994,3 +1169,195 @@ def _matrix(r, raw, key):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 r.fail(f"{key}[{i}][{j}]", "must be a finite number")
     return tuple(tuple(float(v) for v in row) for row in value)
+
+
+# --------------------------------------------------------------------------- [control]
+
+#: The three targets of an impedance mode: (key in the file, what it is, the
+#: power of s that turns the estimated input's unit per load unit into its unit).
+IMPEDANCE_TARGETS = (("mass", "mass or inertia", 2), ("damping", "damping", 1),
+                     ("stiffness", "stiffness", 0))
+#: Largest magnitude of an impedance target (in SI units): beyond it the
+#: closed-loop matrices lose all precision.
+IMPEDANCE_TARGET_LIMIT = 1e9
+#: The inner force loop's bandwidth, as a multiple of the free-load resonance.
+DEFAULT_BANDWIDTH = 2.0
+
+
+@dataclass(frozen=True)
+class ImpedanceTarget:
+    """One impedance mode of ``[control.impedance.<name>]``: the virtual mass (or
+    inertia), damping and stiffness, in SI units of the estimated input per load
+    coordinate (``units``: the unit strings as written in the file)."""
+
+    name: str
+    mass: float
+    damping: float
+    stiffness: float
+    units: tuple[str, str, str] = ("", "", "")
+
+
+@dataclass(frozen=True)
+class SteppingSpec:
+    """``[control.stage.stepping]``: a person stepping in place on the stage.
+
+    ``body_mass`` (kg) at ``step_hz`` steps per second; the lateral (first
+    axis) and anterior-posterior (second axis) forces are the fractions
+    ``lateral`` and ``anterior_posterior`` of the body weight (``gravity``, m/s^2).
+    """
+
+    body_mass: float = 70.0
+    step_hz: float = 1.8
+    lateral: float = 0.06
+    anterior_posterior: float = 0.15
+    gravity: float = 9.81
+
+
+@dataclass(frozen=True)
+class StageSpec:
+    """``[control.stage]``: the closed-loop application the file describes.
+
+    ``axes`` names its independent instances of the topology (one or two).
+    The second axis gets ``second_share`` of the first's force, a quarter
+    period later, in the sinusoidal profiles, and that share of the speed in
+    ``push``. ``push_speed`` (the load coordinate's unit per second) enables
+    the ``push`` profile; ``stepping`` the ``stepping`` profile.
+    """
+
+    name: str
+    description: str = ""
+    axes: tuple[str, ...] = ("x",)
+    second_share: float = 0.5
+    push_speed: float | None = None
+    stepping: SteppingSpec | None = None
+
+
+@dataclass(frozen=True)
+class ControlSpec:
+    """The file's ``[control]`` section.
+
+    ``impedances``: the impedance modes (empty: the controller scales default
+    targets from the plant, see :mod:`rfsea_gen.control.defaults`);
+    ``bandwidth``: the inner loop's bandwidth as a multiple of the free-load
+    resonance; ``source``: who chose the impedances, printed in the generated
+    header ("the paper's"); ``stage``: the closed-loop application, or None
+    (one axis, no application profiles).
+    """
+
+    impedances: tuple[ImpedanceTarget, ...] = ()
+    bandwidth: float = DEFAULT_BANDWIDTH
+    source: str = ""
+    stage: StageSpec | None = None
+
+
+def _control(r, raw, inputs, dims):
+    """The ``[control]`` section (None when the file has none)."""
+    base = "control"
+    if _dig(raw, base) is None:
+        return None
+    r.table(raw, base)
+    r.keys(raw, base, {"bandwidth", "source", "impedance", "stage"})
+    bandwidth = r.number(raw, f"{base}.bandwidth", required=False)
+    bandwidth = DEFAULT_BANDWIDTH if bandwidth is None else bandwidth
+    if not 0.5 <= bandwidth <= 20.0:
+        r.fail(f"{base}.bandwidth", f"must be between 0.5 and 20 times the free-load "
+                                    f"resonance (got {bandwidth:g})")
+    estimated = next((u for u in inputs if u.estimated), None)
+    impedances = ()
+    if r.table(raw, f"{base}.impedance", required=False):
+        if estimated is None:
+            r.fail(f"{base}.impedance", "needs an estimated input (the force it shapes)")
+        per_load = estimated.unit / r.dimension(f"inputs.{estimated.name}.acts_on",
+                                                estimated.acts_on, dims)
+        impedances = tuple(_impedance(r, raw, f"{base}.impedance.{name}", name, estimated,
+                                      per_load)
+                           for name in r.table(raw, f"{base}.impedance"))
+    stage = None
+    if r.table(raw, f"{base}.stage", required=False):
+        stage = _stage(r, raw, f"{base}.stage", estimated)
+    return ControlSpec(impedances=impedances, bandwidth=bandwidth,
+                       source=r.text(raw, f"{base}.source"), stage=stage)
+
+
+def _impedance(r, raw, key, name, estimated, per_load):
+    """One impedance mode: each target a ``{ value, unit }`` whose unit must be the
+    estimated input's per load coordinate times s^k (kg for N on m, kg*m^2 for
+    N*m on rad)."""
+    problem = identifier_problem(name)
+    if problem or name != name.lower():
+        r.fail(key, problem or f"mode name {name!r} must be lower case")
+    if not isinstance(_dig(raw, key), dict):
+        r.fail(key, "must be a table with mass, damping and stiffness")
+    r.keys(raw, key, {t for t, _, _ in IMPEDANCE_TARGETS})
+    values, units = [], []
+    second = _units.parse_unit("s")
+    for target, what, power in IMPEDANCE_TARGETS:
+        where = f"{key}.{target}"
+        spec = _dig(raw, where)
+        if not isinstance(spec, dict):
+            r.fail(where, f"missing: the {what} as {{ value = ..., unit = \"...\" }}")
+        r.keys(raw, where, {"value", "unit"})
+        unit_text = r.string(raw, f"{where}.unit")
+        expected = per_load * second**power
+        unit = r.scaled_unit(f"{where}.unit", unit_text)   # g*cm^2 is read, as SI
+        if unit.dim != expected:
+            r.fail(f"{where}.unit", f"{unit_text!r} is not a {what} for {estimated.name} in "
+                                    f"{estimated.unit_text}: expected the dimension of "
+                                    f"{_units.format_dim(expected)}")
+        value = r.to_si(f"{where}.value", r.number(raw, f"{where}.value"), unit)
+        unit_text = unit.si_text
+        if abs(value) > IMPEDANCE_TARGET_LIMIT:
+            r.fail(f"{where}.value", f"{value:g} is out of range (at most "
+                                     f"{IMPEDANCE_TARGET_LIMIT:g} in magnitude)")
+        values.append(value)
+        units.append(unit_text)
+    return ImpedanceTarget(name, *values, units=tuple(units))
+
+
+_FORCE = _units.parse_unit("N")
+
+
+def _stage(r, raw, key, estimated):
+    """``[control.stage]``: the closed-loop application (axes, profiles' settings)."""
+    r.keys(raw, key, {"name", "description", "axes", "second_share", "push_speed", "stepping"})
+    name = r.string(raw, f"{key}.name")
+    if identifier_problem(name):
+        r.fail(f"{key}.name", identifier_problem(name))
+    axes = _dig(raw, f"{key}.axes")
+    axes = ["x"] if axes is None else axes
+    if (not isinstance(axes, list) or not 1 <= len(axes) <= 2
+            or not all(isinstance(a, str) and NAME_RE.match(a) for a in axes)
+            or len(set(axes)) != len(axes)):
+        r.fail(f"{key}.axes", "must list one or two distinct axis names")
+    share = r.number(raw, f"{key}.second_share", required=False)
+    share = 0.5 if share is None else share
+    if not 0.0 <= share <= 10.0:
+        r.fail(f"{key}.second_share", f"must be between 0 and 10 (got {share:g})")
+    speed = r.number(raw, f"{key}.push_speed", required=False)
+    if speed is not None and not 0 < speed <= 1e6:
+        r.fail(f"{key}.push_speed", f"must be positive, at most 1e6 (got {speed:g})")
+    stepping = None
+    if _dig(raw, f"{key}.stepping") is not None:
+        stepping = _stepping(r, raw, f"{key}.stepping", estimated)
+    return StageSpec(name=name, description=r.text(raw, f"{key}.description"),
+                     axes=tuple(axes), second_share=share, push_speed=speed,
+                     stepping=stepping)
+
+
+def _stepping(r, raw, key, estimated):
+    """``[control.stage.stepping]``: a person's ground-reaction forces, which are
+    forces: the estimated input must be one."""
+    r.table(raw, key)
+    r.keys(raw, key, {f.name for f in dataclasses.fields(SteppingSpec)})
+    if estimated is None or estimated.unit != _FORCE:
+        unit = "none" if estimated is None else f"{estimated.name} in {estimated.unit_text}"
+        r.fail(key, f"a person's stepping forces need an estimated input that is a force "
+                    f"(N); here: {unit}")
+    values = {}
+    for f in dataclasses.fields(SteppingSpec):
+        value = r.number(raw, f"{key}.{f.name}", required=False)
+        if value is not None:
+            if not 0 < value <= 1e6:
+                r.fail(f"{key}.{f.name}", f"must be positive, at most 1e6 (got {value:g})")
+            values[f.name] = value
+    return SteppingSpec(**values)

@@ -39,7 +39,7 @@ import sympy as sp
 __all__ = ["ROOT", "DERIVE", "GENERATED", "SHIPPED", "WARNINGS", "LANGUAGES", "SYNTHETIC_STEPS",
            "generated_module", "same", "tool", "compiler", "run", "Harness", "compile_harness",
            "run_binary", "read_rows", "write_rows", "relative_error", "python_run",
-           "case2_columns", "synthetic_columns", "integer_harness"]
+           "case2_columns", "synthetic_columns", "integer_harness", "integer_efo_harness"]
 
 ROOT = Path(__file__).resolve().parent.parent
 DERIVE = ROOT / "derive"
@@ -408,6 +408,43 @@ int main(int argc, char **argv)
         res[0] = {name}_kfq_step(&kf{args});
         res[1] = (int32_t)kf.status;
         for (i = 0; i < {n_states}; i++) res[2 + i] = kf.x[i];
+        if (fwrite(res, sizeof res[0], {width}, out) != {width}) return 4;
+    }}
+    fclose(in);
+    return fclose(out) == 0 ? 0 : 5;
+}}
+"""
+
+
+def integer_efo_harness(name, measured, n_states):
+    """C source driving ``<name>_efoq_step`` as :func:`integer_harness` drives the
+    Kalman filter: rows of int32 measured counts, mode ``init`` or ``zero``; per
+    row the estimate, the status and the Q filter states (int32 each)."""
+    args = "".join(f", row[{i}]" for i in range(len(measured)))
+    width = 2 + n_states
+    return f"""#include <stdio.h>
+#include <string.h>
+#include "{name}_observer_q.h"
+
+int main(int argc, char **argv)
+{{
+    FILE *in, *out;
+    int32_t row[{len(measured)}], res[{width}];
+    {name}_efoq_t efo;
+    int first = 1, i;
+    if (argc != 4) return 2;
+    in = fopen(argv[1], "rb");
+    out = fopen(argv[2], "wb");
+    if (!in || !out) return 3;
+    {name}_efoq_init(&efo);
+    while (fread(row, sizeof row[0], {len(measured)}, in) == {len(measured)}) {{
+        if (first && strcmp(argv[3], "init") == 0) {{
+            {name}_efoq_init_from(&efo{args});
+        }}
+        first = 0;
+        res[0] = {name}_efoq_step(&efo{args});
+        res[1] = (int32_t)efo.status;
+        for (i = 0; i < {n_states}; i++) res[2 + i] = efo.xi[i];
         if (fwrite(res, sizeof res[0], {width}, out) != {width}) return 4;
     }}
     fclose(in);

@@ -23,10 +23,11 @@ def test_load_carries_every_stage(rotary):
     assert rotary.model.states == ("theta_m", "theta_l", "theta_m_dot", "theta_l_dot", "tau_ext")
     assert rotary.model.state_units == ("rad", "rad", "rad/s", "rad/s", "N*m")
     assert rotary.observers.model is rotary.model
-    # the controller is checked against the paper's impedances (kg, N s/m, N/m), which
-    # a joint in N m and rad cannot take: it gets observers only, and says why
-    assert rotary.controller is None
-    assert "impedances" in rotary.controller_note
+    # no [control] table: the controller's impedance targets are scaled from the
+    # joint itself, in its own units (kg*m^2, N*m*s/rad, N*m/rad), not the paper's
+    assert rotary.controller is not None and rotary.controller_note is None
+    assert rotary.controller.scaled
+    assert rotary.controller.units.stiffness == "N*m/rad"
 
 
 def test_overrides_replace_parameter_values(tmp_path):
@@ -65,7 +66,7 @@ def test_render_write_and_stale(rotary, tmp_path):
     rendered = rotary.render()
     assert sorted(rendered) == sorted([f"rotary_joint/rotary_joint_{k}" for k in
                                        ("observer.h", "observer.py", "observer_q.h",
-                                        "context.json")]
+                                        "control.h", "control.py", "context.json")]
                                       + ["rotary_joint/CMakeLists.txt",
                                          "rotary_joint/library.json"])
     assert rotary.stale(tmp_path)  # nothing written yet

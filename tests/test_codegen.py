@@ -33,6 +33,7 @@ marked slow.
 
 from __future__ import annotations
 
+import re
 from functools import cached_property
 
 import numpy as np
@@ -381,12 +382,22 @@ LONG_STEPS = 10_000_000        # about 2.8 hours at 1 kHz
 LONG_WINDOW = 1_000_000
 
 
+def _double_renames(p):
+    """``#define`` lines that give every lower-case name the header declares
+    (types, functions, constants) a ``_d`` suffix, so the double build can
+    follow the float one in the same translation unit."""
+    header = (GENERATED / p / f"{p}_observer.h").read_text()
+    names = sorted(set(re.findall(rf"\b{p}_[a-z0-9_]*[a-z0-9_]\b", header)))
+    return "".join(f"#define {n} {n}_d\n" for n in names)
+
+
 def _long_run_source(harness):
     """Float and double observers side by side for LONG_STEPS steps, cycling over
     a periodic log; per window: max float-double difference (KF, EFO) and the
     sum of squared errors against the true force (double KF, float KF)."""
     p, ins, ys = harness.p, harness.inputs, harness.measured
     cols = len(harness.columns)
+    renames = _double_renames(p)
     args = lambda r, names: "".join(f", ({r})row[{harness.columns.index(n)}]" for n in names)  # noqa: E731
     return f"""#include <stdio.h>
 #include <stdlib.h>
@@ -401,20 +412,7 @@ static size_t f_sizes[2] = {{ sizeof({p}_kf_t), sizeof({p}_efo_t) }};
 #undef {harness.P}_REAL
 #undef {harness.P}_LIT
 #define {harness.P}_REAL double
-#define {p}_real {p}_real_d
-#define {p}_kf_t {p}_kf_t_d
-#define {p}_efo_t {p}_efo_t_d
-#define {p}_kf_init {p}_kf_init_d
-#define {p}_kf_init_from {p}_kf_init_from_d
-#define {p}_efo_init_from {p}_efo_init_from_d
-#define {p}_kf_step_fault_ {p}_kf_step_fault_d
-#define {p}_efo_step_fault_ {p}_efo_step_fault_d
-#define {p}_kf_update {p}_kf_update_d
-#define {p}_kf_predict {p}_kf_predict_d
-#define {p}_kf_step {p}_kf_step_d
-#define {p}_efo_init {p}_efo_init_d
-#define {p}_efo_step {p}_efo_step_d
-#include "{p}_observer.h"
+{renames}#include "{p}_observer.h"
 int main(int argc, char **argv)
 {{
     FILE *in, *out;

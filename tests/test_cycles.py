@@ -318,3 +318,56 @@ static inline int32_t toy_kfq_step(toy_kfq_t *kf, int32_t u, int32_t a, int32_t 
     counts = np.round(np.abs(table) / [0.5, 0.25, 2.0]) * np.sign(table)
     assert f"sum {int(counts.sum()) & 0xffffffff:08x}" in m.output
     assert len(m.cycles) == 3 and not m.helpers
+
+
+@pytest.mark.slow
+def test_integer_efo_program_drives_the_documented_api(tmp_path):
+    """``fixed_efo_program`` on a stand-in ``<name>_efoq_step`` that returns the sum
+    of its arguments: only the measured columns reach it, as counts."""
+    _toolchain()
+    import numpy as np
+
+    class Module:
+        INPUTS, MEASURED = ("u",), ("a", "b")
+
+    header = tmp_path / "inc" / "toy_observer_q.h"
+    header.parent.mkdir()
+    header.write_text("""#include <stdint.h>
+#define TOY_Q_Y_LSB_A 0.25
+#define TOY_Q_Y_LSB_B 2.0
+typedef struct { int32_t n; } toy_efoq_t;
+static inline void toy_efoq_init(toy_efoq_t *efo) { efo->n = 0; }
+static inline int32_t toy_efoq_step(toy_efoq_t *efo, int32_t a, int32_t b)
+{
+    ++efo->n;
+    return a + b;
+}
+""")
+    table = np.array([[1.2, -0.3, 5.1], [-1.3, 0.9, -3.0], [0.0, 2.0, 0.9]])
+    program = cycles.fixed_efo_program("toy", Module, table)
+    m = cycles.measure(program, cycles.TARGETS["m0"], "-Os", "bench_step", tmp_path,
+                       include=[header.parent], warm_up=0)
+    counts = np.round(np.abs(table[:, 1:]) / [0.25, 2.0]) * np.sign(table[:, 1:])
+    assert f"sum {int(counts.sum()) & 0xffffffff:08x}" in m.output
+    assert len(m.cycles) == 3 and not m.helpers
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["kf", "efo"])
+@pytest.mark.parametrize("opt", ["-O2", "-Os"])
+def test_generated_fast_path_runs_alone(kind, opt, tmp_path):
+    """On nominal samples the M4F float step runs its fast path only: the slow
+    path is a function of its own (out of line, cold), never entered, and the
+    wrapper calls nothing else."""
+    _toolchain()
+    name = "rfsea"
+    module = cycles.load_module(GENERATED, name)
+    steps = {m: 1e-6 for m in module.MEASURED}
+    table = cycles.realistic_samples(module, 8, steps)
+    program = cycles.observer_program(name, module, table, kind)
+    m = cycles.measure(program, cycles.TARGETS["m4f"], opt, "bench_step", tmp_path,
+                       include=[GENERATED / name])
+    elf = tmp_path / "bench.elf"
+    assert f"{name}_{kind}_step_fault_" in cycles.symbols(elf)
+    assert m.helpers == {} and m.helper_calls == {}
+    assert "status 00000000" in m.output

@@ -14,12 +14,14 @@ import rfsea_gen
 from rfsea_gen import render
 from rfsea_gen.context import context, kalman_rest
 from rfsea_gen.errors import TopologyError
-from rfsea_gen.fixed import (STATE_BITS, STATUS, TARGET_COUNT_BITS, FixedKalman,
-                             check_bounds, counts, fixed_context, fixed_design)
+from rfsea_gen.fixed import (COEFF_BITS, STATE_BITS, STATUS, TARGET_COUNT_BITS,
+                             FixedEFOReference, FixedKalman, check_bounds, check_efo_bounds,
+                             counts, fixed_context, fixed_design, fixed_efo_design)
 from rfsea_gen.simulate import CASES, run_observers, simulate
 from rfsea_gen.topology import loads
 
-from harness import (LANGUAGES, SHIPPED, WARNINGS, compiler, integer_harness, run, tool)
+from harness import (LANGUAGES, SHIPPED, WARNINGS, compiler, integer_efo_harness,
+                     integer_harness, run, tool)
 from topologies import ONE_MASS, ROTARY, TWO_INPUTS
 
 TOPOLOGIES = SHIPPED + ["rotary_joint"]
@@ -96,8 +98,22 @@ def test_a_broken_bound_is_reported(actuator):
     d = fixed_design(actuator("rfsea").observers)
     assert "32 bits" in check_bounds(replace(d, x_max=(2**31,) + d.x_max[1:]))
     row = d.fused[0]
-    big = replace(row, terms=((row.terms[0][0], row.terms[0][1], 2**40),))
+    big = replace(row, terms=((row.terms[0][0], row.terms[0][1], 2**40, 0),))
     assert "bits" in check_bounds(replace(d, fused=(big,) + d.fused[1:]))
+    # an int32 accumulator whose terms could reach 2**31
+    narrow = replace(row, bound=2**30)
+    assert "accumulator" in check_bounds(replace(d, fused=(narrow,) + d.fused[1:]))
+
+
+@pytest.mark.parametrize("name", TOPOLOGIES)
+def test_step_rows_use_int32_where_proved_and_short_coefficients(actuator, name):
+    """Every step coefficient is a 16-bit magnitude with its own shift, so every
+    product is one 32-bit multiply; an accumulator is int32 exactly where its
+    bound allows."""
+    d = fixed_design(actuator(name).observers)
+    for row in (*d.innovation, *d.fused, d.correct):
+        assert all(0 < abs(c) < 2**COEFF_BITS and k >= 0 for *_, c, k in row.terms)
+        assert row.wide == (row.bound >= 2**31)
 
 
 # --------------------------------------------------------------------------- accuracy
@@ -147,6 +163,69 @@ def test_inputs_saturate_with_the_input_flag(actuator):
     kf = FixedKalman(d)
     kf.step(INT32_MAX, 0, 0)
     assert kf.status & STATUS["INPUT"]
+
+
+# --------------------------------------------------------------------------- EFO
+
+
+def paper2_efo_counts(act, design):
+    """The paper's Case 2 for the EFO: (measured counts, the double EFO's estimates)."""
+    case = CASES["paper-2"]
+    result = simulate(act.observers, act.model, case)
+    reference = run_observers(act.observers, case.torque(result.t), result.measurements).efo
+    return counts(result.measurements, design.y_lsb), reference
+
+
+@pytest.mark.parametrize("name", TOPOLOGIES)
+def test_efo_design_is_proved_free_of_overflow(actuator, name):
+    d = fixed_efo_design(actuator(name).observers)
+    assert check_efo_bounds(d) == ""
+    assert all(0 < v <= 2**STATE_BITS for v in d.xi_max)
+    assert all(0 < v < 2**31 for v in d.d_max)
+    for row in (*d.filter, d.estimate):
+        assert all(0 < abs(c) < 2**COEFF_BITS and k >= 0 for *_, c, k in row.terms)
+
+
+def test_a_broken_efo_bound_is_reported(actuator):
+    from dataclasses import replace
+    d = fixed_efo_design(actuator("rfsea").observers)
+    assert "32 bits" in check_efo_bounds(replace(d, d_max=(2**31,) + d.d_max[1:]))
+    assert "STATE_BITS" in check_efo_bounds(replace(d, xi_max=(2**31 - 1,) + d.xi_max[1:]))
+
+
+@pytest.mark.parametrize("name", TOPOLOGIES)
+def test_efo_reference_follows_the_double_efo(actuator, name):
+    act = actuator(name)
+    d = fixed_efo_design(act.observers)
+    columns, reference = paper2_efo_counts(act, d)
+    efo = FixedEFOReference(d)
+    estimate = efo.run(columns) * d.est_lsb
+    rms = float(np.sqrt(np.mean((estimate - reference) ** 2)))
+    assert efo.status == 0, f"status {efo.status}"
+    assert rms <= 0.05, f"{name}: RMS {rms:.4g} {act.model.units[act.model.estimated[0]]}"
+
+
+@pytest.mark.parametrize("name", TOPOLOGIES)
+def test_efo_init_from_is_at_rest(actuator, name):
+    """At rest at constant counts the estimate is the static one and stays there."""
+    act = actuator(name)
+    d = fixed_efo_design(act.observers)
+    efo = FixedEFOReference(d)
+    y = np.array([1234, -56][:len(d.y_max)])
+    static = act.observers.efo.static_row @ (y * np.array(d.y_lsb))
+    efo.init_from(*y)
+    estimates = np.array([efo.step(*y) for _ in range(50)]) * d.est_lsb
+    assert np.max(np.abs(estimates - static)) <= 0.05
+    assert efo.status == 0 and np.all(efo.xi[1::d.order] == 0)
+
+
+def test_efo_out_of_range_counts_hold_the_filters(actuator):
+    d = fixed_efo_design(actuator("rfsea").observers)
+    efo = FixedEFOReference(d)
+    last = efo.step(100, 10)
+    xi = efo.xi.copy()
+    assert efo.step(INT32_MAX, 0) == last and efo.status == STATUS["RANGE"]
+    np.testing.assert_array_equal(efo.xi, xi)
 
 
 # --------------------------------------------------------------------------- topology
@@ -211,6 +290,7 @@ def test_header_code_has_no_floating_point(actuator, name):
     assert not re.search(r"\b(float|double)\b|\d\.\d|\de[-+]?\d", code)
     P = name.upper()
     assert f"#define {P}_Q_EST_LSB " in text and f"{name}_kfq_init_from(" in text
+    assert f"{name}_efoq_init_from(" in text and f"int32_t {name}_efoq_step(" in text
 
 
 # --------------------------------------------------------------------------- compiled (slow)
@@ -315,6 +395,64 @@ def test_sanitizers_find_nothing_on_adversarial_inputs(actuator, tmp_path, name,
         assert flags_seen == expected
 
 
+def _build_efo(tmp_path, act, flags, language="c"):
+    name = _header_dir(tmp_path, act)
+    d = fixed_efo_design(act.observers)
+    src = tmp_path / "efo.c"
+    src.write_text(integer_efo_harness(name, act.model.outputs, len(d.xi_max)))
+    binary = tmp_path / f"efo_{language.replace('+', 'x')}"
+    run([compiler(language), *LANGUAGES[language], *flags, *WARNINGS, "-I", tmp_path, src,
+         "-o", binary])
+    return binary, d
+
+
+def _efo_reference(design, columns, mode):
+    efo = FixedEFOReference(design)
+    out = []
+    for k, row in enumerate(np.asarray(columns, dtype=np.int64)):
+        if k == 0 and mode == "init":
+            efo.init_from(*row)
+        est = efo.step(*row)
+        out.append([est, efo.status, *efo.xi])
+    return np.array(out, dtype=np.int64)
+
+
+def _measured_only(design, columns):
+    """The measured columns of :func:`_random_columns` / :func:`_adversarial_columns`."""
+    return np.asarray(columns)[:, -len(design.y_max):]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("wide", [0, 1])
+@pytest.mark.parametrize("language", sorted(LANGUAGES))
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_efo_step_is_bit_exact(actuator, tmp_path, name, language, wide):
+    act = actuator(name)
+    binary, d = _build_efo(tmp_path, act, ["-O2", *_wide(name, wide)], language)
+    kalman = fixed_design(act.observers)
+    for mode, seed in (("init", 5), ("zero", 6)):
+        columns = _measured_only(d, _random_columns(kalman, 5000, seed))
+        got = _drive(binary, tmp_path, columns, mode, len(d.xi_max))
+        np.testing.assert_array_equal(got, _efo_reference(d, columns, mode))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("wide", [0, 1])
+@pytest.mark.parametrize("name", COMPILED)
+def test_efo_sanitizers_find_nothing_on_adversarial_inputs(actuator, tmp_path, name, wide):
+    flags = ["-O1", "-g", "-fsanitize=undefined,address", "-fno-sanitize-recover=all",
+             "-ftrapv", *_wide(name, wide)]
+    act = actuator(name)
+    binary, d = _build_efo(tmp_path, act, flags)
+    columns = _measured_only(d, _adversarial_columns(fixed_design(act.observers)))
+    for mode in ("init", "zero"):
+        got = _drive(binary, tmp_path, columns, mode, len(d.xi_max))
+        np.testing.assert_array_equal(got, _efo_reference(d, columns, mode))
+        assert np.all(np.abs(got[:, 0]) <= d.est_max)
+        assert np.all(np.abs(got[:, 2:]) <= np.array(d.xi_max))
+        assert np.bitwise_or.reduce(got[:, 1]) == STATUS["RANGE"] | STATUS["STATE"]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("language", sorted(LANGUAGES))
 def test_both_headers_in_one_translation_unit(actuator, tmp_path, language):
@@ -356,11 +494,16 @@ def test_cortex_m_build_has_no_floating_point(actuator, tmp_path, name, cpu):
     n_in, n_y = len(act.model.inputs), len(act.model.outputs)
     params = ", ".join(f"int32_t a{i}" for i in range(n_in + n_y))
     args = "".join(f", a{i}" for i in range(n_in + n_y))
+    efo_params = ", ".join(f"int32_t a{i}" for i in range(n_y))
+    efo_args = "".join(f", a{i}" for i in range(n_y))
     src = tmp_path / "m0.c"
     src.write_text(f'#include "{name}_observer_q.h"\n'
                    f"int32_t step_({name}_kfq_t *kf, {params});\n"
                    f"int32_t step_({name}_kfq_t *kf, {params}) "
-                   f"{{ return {name}_kfq_step(kf{args}); }}\n")
+                   f"{{ return {name}_kfq_step(kf{args}); }}\n"
+                   f"int32_t efo_step_({name}_efoq_t *efo, {efo_params});\n"
+                   f"int32_t efo_step_({name}_efoq_t *efo, {efo_params}) "
+                   f"{{ return {name}_efoq_step(efo{efo_args}); }}\n")
     obj = tmp_path / "m0.o"
     run([cc, f"-mcpu={cpu}", "-mthumb", "-Os", "-std=c99", *WARNINGS, "-I", tmp_path, "-c",
          src, "-o", obj])

@@ -72,16 +72,31 @@ def test_a_unit_of_the_topologys_dimension_is_accepted_without_scaling(unit):
     assert log.column("tau_m")[1] == 0.01          # SI already: no scale applied
 
 
+@pytest.mark.parametrize("units, factors", [
+    ("s,N*m,rad,mm", {"x_s": 1e-3}),
+    ("s,mN*m,deg,m", {"tau_m": 1e-3, "theta_m": np.pi / 180}),
+    ("ms,N*m,rad,um", {"t": 1e-3, "x_s": 1e-6}),
+])
+def test_a_column_in_a_scaled_unit_is_converted_to_si(units, factors):
+    si = parse_log(text(samples()), units=UNITS)
+    log = parse_log(text(samples(), units=units), units=UNITS)
+    assert log.factors == pytest.approx(factors)
+    for name in ("t", *NEEDED):
+        np.testing.assert_allclose(log.column(name), si.column(name) * factors.get(name, 1.0),
+                                   rtol=1e-15)
+    assert log.units == dict(zip(["t", *NEEDED], units.split(",")))
+
+
 @pytest.mark.parametrize("units, key, words", [
-    ("s,N*m,rad,mm", "row 2, column x_s", "unit 'mm' is not accepted (unknown unit 'mm'); "
-                                          "give the values in m"),
-    ("s,N*m,deg,m", "row 2, column theta_m", "unit 'deg' is not accepted"),
+    ("s,N*m,rad,mmm", "row 2, column x_s", "unit 'mmm' is not accepted"),
+    ("s,N*m,degC,m", "row 2, column theta_m", "unit 'degC' is not accepted"),
     ("s,N,rad,m", "row 2, column tau_m", "unit 'N' has dimension N, the topology's tau_m "
                                          "is in N*m"),
-    ("ms,N*m,rad,m", "row 2, column t", "unit 'ms' is not accepted"),
+    ("s,N*m,rad,mN", "row 2, column x_s", "unit 'mN' has dimension N, the "
+                                          "topology's x_s is in m"),
     ("m,N*m,rad,m", "row 2, column t", "unit 'm' has dimension m, the topology's t is in s"),
 ])
-def test_a_unit_of_another_dimension_or_with_a_scale_is_refused(units, key, words):
+def test_a_unit_of_another_dimension_or_unknown_is_refused(units, key, words):
     err = error(text(samples(), units=units), units=UNITS)
     assert err.key == key and words in err.message
 

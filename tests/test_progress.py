@@ -7,7 +7,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from rfsea_gen.control import mode
 from rfsea_gen.profiles import profile
 from rfsea_gen.progress import CHUNK, chunked, part, progress_bar
 from rfsea_gen.simulate import CASES, simulate
@@ -136,7 +135,7 @@ def test_stage_reports_both_axes_and_gives_the_same_result(shipped_actuator, int
     prof = replace(profile("paper-1", ctl), duration=0.3 if integrator == "ivp" else 1.2,
                    settle=0.1)
     options = SimulationOptions(integrator=integrator)
-    m = mode("impedance-middle")
+    m = ctl.mode("impedance-middle")
     rec = Recorder()
     runs = simulate_stage(designs, ctl, act.model, m, prof, options, progress=rec)
     n = len(runs["x"].t)

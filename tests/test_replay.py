@@ -246,8 +246,8 @@ def test_cli_plot_labels_use_the_topologys_unit(runs):
     (lambda lines: lines[:5] + ["0.004,0.1,abc,0,1"] + lines[6:], "row 6, column theta_m: "
                                                                   "not a number: 'abc'"),
     (lambda lines: [lines[0].replace("x_s", "x_q")] + lines[1:], "missing column x_s"),
-    (lambda lines: [lines[0], lines[1].replace(",m,", ",mm,")] + lines[2:],
-     "row 2, column x_s: unit 'mm' is not accepted"),
+    (lambda lines: [lines[0], lines[1].replace(",m,", ",mN,")] + lines[2:],
+     "row 2, column x_s: unit 'mN' has dimension N"),
     (lambda lines: lines[:2] + lines[2::2], "sample time is 0.002 s but the topology's is "
                                             "0.001 s"),
 ])

@@ -14,7 +14,7 @@ from rfsea_gen.study import (column, csv_text, draw_errors, read_study, run_stud
 from rfsea_gen.study import execute as execute_mod
 
 from harness import DERIVE
-from topologies import ROTARY
+from topologies import ROTARY, rotary_controlled
 
 STUDY = """
 [study]
@@ -164,9 +164,12 @@ def test_a_task_that_raises_keeps_its_draws(tmp_path, monkeypatch):
 
 def test_the_closed_loop_needs_a_controller(tmp_path):
     """A profile scenario designs the controller per model; where none can be
-    designed (this rotary joint), every draw is refused, with the reason."""
-    run = run_study(read_study(write_study(tmp_path, draws=2, choices="",
-                                           scenario='profile = "paper-1"\nmode = "open"')))
+    designed (this rotary joint with an unstable impedance target in its
+    [control] table), every draw is refused, with the reason."""
+    study = write_study(tmp_path, draws=2, choices="",
+                        scenario='profile = "paper-1"\nmode = "open"')
+    (tmp_path / "rotary_joint.toml").write_text(rotary_controlled({"low": (1.0, 0.0, -50.0)}))
+    run = run_study(read_study(study))
     assert set(column(run, "status")) == {"refused"}
     assert "controller" in run.rows[0]["reason"] or "control" in run.rows[0]["reason"]
 

@@ -1,12 +1,19 @@
-"""Tests for dimensional analysis in rfsea_gen.units."""
+"""Tests for rfsea_gen.units: unit strings (dimension and factor to SI) and
+dimensional analysis."""
+import math
+import subprocess
+import sys
 from fractions import Fraction
 
+import pint
 import pytest
 import sympy
 from hypothesis import given, settings, strategies as st
 
-from rfsea_gen.units import (DIMENSIONLESS, UNITS, Dim, UnitError, dimension_of,
-                             format_dim, parse_unit)
+from rfsea_gen.units import (DIMENSIONLESS, NON_SI, UNITS, Dim, UnitError, dimension_of,
+                             format_dim, parse_scaled_unit, parse_unit)
+
+from harness import DERIVE
 
 KG, M, S, A, K = Dim(kg=1), Dim(m=1), Dim(s=1), Dim(A=1), Dim(K=1)
 NEWTON = Dim(kg=1, m=1, s=-2)
@@ -14,7 +21,7 @@ JOULE = Dim(kg=1, m=2, s=-2)
 
 
 @pytest.mark.parametrize("text, expected", [
-    ("kg", KG), ("g", KG), ("m", M), ("s", S), ("A", A), ("K", K),
+    ("kg", KG), ("m", M), ("s", S), ("A", A), ("K", K),
     ("kg*m^2", Dim(kg=1, m=2)),
     ("N*m*s/rad", Dim(kg=1, m=2, s=-1)),
     ("rad/m", Dim(m=-1)),
@@ -42,8 +49,10 @@ def test_radian_is_dimensionless():
 
 @pytest.mark.parametrize("text, message", [
     ("xyz", "unknown unit 'xyz'"),
-    ("mm", "unknown unit 'mm'"),
-    ("kN*m", "unknown unit 'kN'"),
+    ("mm", "'mm' is 0.001 m, not SI"),
+    ("g", "'g' is 0.001 kg, not SI"),
+    ("kN*m", "'kN*m' is 1000 N*m, not SI"),
+    ("deg", "'deg' is 0.01745329252 rad, not SI"),
     ("", "unit must be a non-empty string, not ''"),
     ("m^", "unit 'm^' ends unexpectedly"),
     ("m^x", "unit exponent must be an integer in 'm^x'"),
@@ -178,3 +187,151 @@ def test_dimensionless_sum_with_number_mismatch():
 def test_units_table_is_read_only():
     with pytest.raises(TypeError):
         UNITS["mm"] = M
+
+
+# -- scale factors to SI
+
+SCALED = [
+    # (text, dimension, factor, SI text)
+    ("g", KG, Fraction(1, 1000), "kg"),
+    ("mg", KG, Fraction(1, 10**6), "kg"),
+    ("mm", M, Fraction(1, 1000), "m"),
+    ("um", M, Fraction(1, 10**6), "m"),
+    ("kN", NEWTON, 1000, "N"),
+    ("kN/m", Dim(kg=1, s=-2), 1000, "N/m"),
+    ("N*s/mm", Dim(kg=1, s=-1), 1000, "N*s/m"),
+    ("mN*m", JOULE, Fraction(1, 1000), "N*m"),
+    ("g*mm^2", Dim(kg=1, m=2), Fraction(1, 10**9), "kg*m^2"),
+    ("g*cm^2", Dim(kg=1, m=2), Fraction(1, 10**7), "kg*m^2"),
+    ("kN*mm", JOULE, 1, "N*m"),
+    ("min", S, 60, "s"),
+    ("h", S, 3600, "s"),
+    ("1/min", Dim(s=-1), Fraction(1, 60), "1/s"),
+    ("ms", S, Fraction(1, 1000), "s"),
+    ("kHz", Dim(s=-1), 1000, "Hz"),
+    ("mrad", DIMENSIONLESS, Fraction(1, 1000), "rad"),
+    ("deg", DIMENSIONLESS, math.pi / 180, "rad"),
+    ("turn", DIMENSIONLESS, 2 * math.pi, "rad"),
+    ("rpm", Dim(s=-1), 2 * math.pi / 60, "rad/s"),
+    ("N*m/rpm", Dim(kg=1, m=2, s=-1), 60 / (2 * math.pi), "N*m*s/rad"),
+    ("N*mm*s/deg", Dim(kg=1, m=2, s=-1), 0.18 / math.pi, "N*m*s/rad"),
+    ("mA", A, Fraction(1, 1000), "A"),
+    ("mK", K, Fraction(1, 1000), "K"),
+    ("kohm", Dim(kg=1, m=2, s=-3, A=-2), 1000, "ohm"),
+    ("mWb", Dim(kg=1, m=2, s=-2, A=-1), Fraction(1, 1000), "Wb"),
+]
+
+
+@pytest.mark.parametrize("text, dim, factor, si_text", SCALED, ids=[c[0] for c in SCALED])
+def test_scaled_units_give_their_dimension_factor_and_si_unit(text, dim, factor, si_text):
+    unit = parse_scaled_unit(text)
+    assert unit.dim == dim
+    assert float(unit.factor) == pytest.approx(float(factor), rel=1e-15)
+    if isinstance(factor, (int, Fraction)):   # decimal prefixes and minutes are exact
+        assert unit.factor == factor
+    assert unit.si_text == si_text
+    assert not unit.is_si
+
+
+@pytest.mark.parametrize("text, dim, factor, si_text", SCALED, ids=[c[0] for c in SCALED])
+def test_the_si_unit_reads_back_as_si(text, dim, factor, si_text):
+    back = parse_scaled_unit(parse_scaled_unit(text).si_text)
+    assert (back.dim, back.factor, back.si_text, back.is_si) == (dim, 1, si_text, True)
+
+
+@pytest.mark.parametrize("text", [c[0] for c in SCALED if c[2] != 1])
+def test_parse_unit_refuses_every_unit_with_a_scale(text):
+    with pytest.raises(UnitError, match="not SI"):
+        parse_unit(text)
+
+
+@pytest.mark.parametrize("text, value, si", [
+    ("g", 22000.0, 22.0),
+    ("kN/m", 2.0, 2000.0),
+    ("kN/m", 141.35, 141350.0),
+    ("mN*m*s/rad", 0.06, 6e-5),
+    ("mm", 10.0, 0.01),
+    ("rpm", 60.0, 2 * math.pi),
+    ("turn", 1.0, 2 * math.pi),
+    ("min", 1.5, 90.0),
+])
+def test_values_convert_exactly_as_written(text, value, si):
+    # the written decimal times the exact factor, rounded once: the very
+    # double the SI file would hold
+    assert parse_scaled_unit(text).to_si(value) == si
+
+
+def test_thirty_degrees():
+    unit = parse_scaled_unit("deg")
+    assert unit.to_si(30.0) == pytest.approx(math.pi / 6, rel=1e-15)
+    assert unit.to_si(30.0) == pytest.approx(0.5236, abs=1e-4)
+
+
+@pytest.mark.parametrize("text, power, value, si", [
+    ("kN", 2, 1e-3, 1e3), ("mN*m", 2, 1e-2, 1e-8), ("mm", -1, 1.0, 1000.0)])
+def test_powers_convert_with_the_factor_to_that_power(text, power, value, si):
+    unit = parse_scaled_unit(text)
+    assert unit.to_si(value, power) == pytest.approx(si, rel=1e-15)
+    assert unit.from_si(unit.to_si(value, power), power) == pytest.approx(value, rel=1e-15)
+
+
+@pytest.mark.parametrize("text", ["kg", "N*m*s/rad", "rad/s", "1", "J", "N/m", "m/s^2", "Pa"])
+def test_si_units_are_taken_as_written(text):
+    unit = parse_scaled_unit(text)
+    assert (unit.factor, unit.si_text, unit.is_si) == (1, text, True)
+    assert unit.to_si(0.1) == 0.1
+
+
+@pytest.mark.parametrize("text, message", [
+    ("degC", "unit 'degC' has an offset (0 degC is not 0 in SI): give temperatures in K"),
+    ("degF", "unit 'degF' has an offset"),
+    ("dB", "unit 'dB' is logarithmic, not a scale of SI units"),
+    ("Np", "unit 'Np' is logarithmic"),
+    ("ton", "unit 'ton' (pint: ton) is not accepted"),          # short or metric?
+    ("c", "(pint: speed_of_light) is not accepted"),              # a constant, not a unit
+    ("Nm", "(pint: number_meter) is not accepted"),              # N*m was meant
+    ("MM", "(pint: megamolar) is not accepted"),
+    ("count", "unit 'count' (pint: count) is not accepted"),
+    ("bit", "is not accepted"),
+    ("percent", "is not accepted"),
+    ("mol", "(pint: mole) is not accepted"),
+    ("kdeg", "(pint: kilodegree) is not accepted"),              # prefixes are for SI units
+    ("KiN", "'kibi' is not an SI decimal prefix"),
+    ("Kg", "unknown unit 'Kg'"),
+    ("N*m*degC", "unit 'degC' has an offset"),
+])
+def test_ambiguous_offset_and_non_physical_units_are_refused(text, message):
+    with pytest.raises(UnitError) as info:
+        parse_scaled_unit(text)
+    assert message in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+@pytest.fixture(scope="module")
+def registry():
+    return pint.UnitRegistry()
+
+
+@pytest.mark.parametrize("symbol", [s for s in UNITS if s != "1"])
+def test_the_si_symbols_read_without_pint_agree_with_pint(registry, symbol):
+    quantity = registry.Quantity(1, symbol)
+    assert quantity.to_base_units().magnitude == pytest.approx(1.0, rel=1e-15)
+    names = {"[mass]": "kg", "[length]": "m", "[time]": "s", "[current]": "A",
+             "[temperature]": "K"}
+    assert Dim(**{names[k]: Fraction(v) for k, v in quantity.dimensionality.items()}) \
+        == UNITS[symbol]
+
+
+@pytest.mark.parametrize("name", sorted(NON_SI.values()))
+def test_the_non_si_units_are_accepted(name):
+    unit = parse_scaled_unit(name)
+    assert unit.factor != 1 and unit.si_text in ("rad", "s", "rad/s")
+
+
+@pytest.mark.slow
+def test_a_topology_in_si_units_never_loads_pint():
+    code = ("import sys; from rfsea_gen.topology import load; load(sys.argv[1]); "
+            "print('pint' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code, str(DERIVE / "rfsea.toml")],
+                          capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "False"

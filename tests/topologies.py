@@ -317,3 +317,107 @@ def rename_names(text, mapping):
     return "".join(line if line.startswith("erratum") else
                    pattern.sub(lambda m: mapping[m.group()], line)
                    for line in text.splitlines(keepends=True))
+
+
+# A ball-screw SEA written twice: in SI, and with every unit it can take in
+# another scale (g, cm, mm, deg, turn, kN, mN*m). Values and sensors are the
+# same quantities, so the two must give the same model and observers.
+_SCREW = '''
+[topology]
+name = "screw"
+description = "ball-screw SEA, spring between the nut and the load"
+
+[parameters]
+J_m = {{ value = {J_m}, description = "rotor inertia" }}
+B_m = {{ value = {B_m}, description = "rotor friction" }}
+M_l = {{ value = {M_l}, description = "load mass" }}
+B_l = {{ value = {B_l}, description = "load friction" }}
+K_s = {{ value = {K_s}, description = "spring stiffness" }}
+B_s = {{ value = 20.0, unit = "N*s/m", description = "spring damping" }}
+N_m = {{ value = {N_m}, description = "screw reduction", fixed = true }}
+
+[coordinates]
+theta_m = {{ unit = "{angle}", description = "motor angle" }}
+x_l = {{ unit = "{length}", description = "load position" }}
+x_s = {{ unit = "{length}", description = "spring deflection" }}
+
+[energy]
+kinetic = "1/2*J_m*diff(theta_m)^2 + 1/2*M_l*diff(x_l)^2"
+potential = "1/2*K_s*x_s^2"
+dissipation = "1/2*B_m*diff(theta_m)^2 + 1/2*B_l*diff(x_l)^2 + 1/2*B_s*diff(x_s)^2"
+
+[constraints]
+spring = "x_s - x_l + theta_m/N_m"
+
+[inputs]
+tau_m = {{ unit = "{torque}", acts_on = "theta_m", description = "motor torque" }}
+F_ext = {{ unit = "{force}", acts_on = "x_l", estimated = true, description = "external force" }}
+
+[model]
+independent = ["theta_m", "x_l"]
+measured = ["theta_m", "x_s"]
+
+[observer]
+sample_time = 1e-3
+
+[observer.sensors.theta_m]
+{theta_sensor}
+counts = 20000
+
+[observer.sensors.x_s]
+range = {x_range}
+bits = 13
+limit = {x_limit}
+
+[observer.noise.random_walk]
+F_ext = {walk}
+
+[observer.noise.input]
+tau_m = {torque_noise}
+'''
+
+_SCREW_UNITS = {
+    "si": dict(J_m='0.64e-5, unit = "kg*m^2"', B_m='0.6e-4, unit = "N*m*s/rad"',
+               M_l='22.0, unit = "kg"', B_l='200.0, unit = "N*s/m"',
+               K_s='141350.0, unit = "N/m"', N_m='7854.0, unit = "rad/m"',
+               angle="rad", length="m", torque="N*m", force="N",
+               theta_sensor="range = 6.283185307179586", x_range="0.01", x_limit="0.05",
+               walk="1.0e3", torque_noise="1.0e-8"),
+    "scaled": dict(J_m='64.0, unit = "g*cm^2"', B_m='0.06, unit = "mN*m*s/rad"',
+                   M_l='22000.0, unit = "g"', B_l='0.2, unit = "N*s/mm"',
+                   K_s='141.35, unit = "kN/m"', N_m='7.854, unit = "rad/mm"',
+                   angle="deg", length="mm", torque="mN*m", force="kN",
+                   theta_sensor='unit = "turn"\nrange = 1.0', x_range="10.0", x_limit="50.0",
+                   walk="1.0e-3", torque_noise="1.0e-2"),
+}
+
+
+def screw(units="si"):
+    """The ball-screw SEA in SI (``"si"``) or in other scales (``"scaled"``:
+    g*cm^2, g, N*s/mm, kN/m, rad/mm, deg, mm, mN*m, kN, a sensor in turns)."""
+    return _SCREW.format(**_SCREW_UNITS[units])
+
+
+__all__ += ["screw"]
+
+
+#: The rotary joint's impedance targets in its own units (kg*m^2, N*m*s/rad, N*m/rad).
+ROTARY_UNITS = ("kg*m^2", "N*m*s/rad", "N*m/rad")
+
+
+def control_table(impedances, units=ROTARY_UNITS, extra=""):
+    """A ``[control]`` table: ``impedances`` maps a mode name to its (mass,
+    damping, stiffness), each written with its unit of ``units``; ``extra`` is
+    TOML added under ``[control]`` (bandwidth, source) before the modes."""
+    text = "\n[control]\n" + extra + "\n"
+    for name, values in impedances.items():
+        text += f"\n[control.impedance.{name}]\n"
+        for key, value, unit in zip(("mass", "damping", "stiffness"), values, units):
+            text += f'{key} = {{ value = {value!r}, unit = "{unit}" }}\n'
+    return text
+
+
+def rotary_controlled(impedances, units=ROTARY_UNITS, extra=""):
+    """The rotary joint with a ``[control]`` table (:func:`control_table`)."""
+    return ROTARY + control_table(impedances, units, extra)
+__all__ += ["ROTARY_UNITS", "control_table", "rotary_controlled"]

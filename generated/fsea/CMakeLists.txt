@@ -2,7 +2,7 @@
 # Do not edit: change the topology file and run `rfsea-gen generate fsea.toml`.
 #
 # Force-sensing SEA: grounded stator, spring between the screw nut and the load
-# Topology file fsea.toml, sha256 b80ab9139d86ec8b02fc4f7a43c91e05bbc4c1b7009ce7f612fb71df8a00726e
+# Topology file fsea.toml, sha256 b93922aeaa9d8017396d2775abad017770c028cb0a57a303926e159f24513947
 #
 # Use, from the firmware's CMakeLists.txt:
 #   add_subdirectory(path/to/generated/fsea)

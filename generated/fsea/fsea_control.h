@@ -2,7 +2,7 @@
  * Do not edit: change the topology file and run `rfsea-gen generate fsea.toml`.
  *
  * Force-sensing SEA: grounded stator, spring between the screw nut and the load
- * Topology file fsea.toml, sha256 b80ab9139d86ec8b02fc4f7a43c91e05bbc4c1b7009ce7f612fb71df8a00726e
+ * Topology file fsea.toml, sha256 b93922aeaa9d8017396d2775abad017770c028cb0a57a303926e159f24513947
  * Sample time 0.001 s (1000.0 Hz).
  *
  * Force and impedance control (Park, Paine & Oh 2017, Section IV, Fig. 12):
@@ -54,9 +54,26 @@
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++, in double and float.
+ *
+ * Portability: C99 and C++ (FSEA_INLINE is static inline), and C90
+ * compilers such as Keil ARMCC 5 (FSEA_INLINE falls back to static
+ * __inline; define it before the first include to choose another). The status
+ * word is uint_least8_t (<stdint.h>), the flags u-suffixed constants that fit it.
+ *
+ * MISRA C:2012 (cppcheck's misra addon, this header alone, float and double):
+ * no mandatory and no required finding; advisory ones remain (12.1 operator
+ * precedence, 15.5 several returns, 2.5 unused macros, 20.10 the ## of
+ * FSEA_LIT).
+ * MISRA C:2012 deviations:
+ *   Rule 5.6 (required): the typedef fsea_real is written in both
+ *     fsea_observer.h and fsea_control.h under one guard, so that
+ *     either header stands alone; a project that includes them in different
+ *     translation units sees two identical definitions of one type.
  */
 #ifndef FSEA_CONTROL_H
 #define FSEA_CONTROL_H
+
+#include <stdint.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -72,6 +89,16 @@ extern "C" {
 #endif
 #ifndef FSEA_REAL
 #define FSEA_REAL double
+#endif
+/* The storage class of every function: define it before the include to
+   override it. A C90 compiler (Keil ARMCC 5 and the like) has no inline, but
+   __inline. */
+#ifndef FSEA_INLINE
+#if defined(__cplusplus) || (defined(__STDC_VERSION__) && __STDC_VERSION__ >= 199901L)
+#define FSEA_INLINE static inline
+#else
+#define FSEA_INLINE static __inline
+#endif
 #endif
 typedef FSEA_REAL fsea_real;
 
@@ -115,18 +142,19 @@ typedef FSEA_REAL fsea_real;
 typedef struct {
     fsea_real zi[2];   /* filtered differentiator */
     fsea_real zc[7];   /* inner force loop (C_ff, C_fb, disturbance observer) */
-    fsea_real M_g, B_g, K_g;
+    fsea_real M_g;
+    fsea_real B_g;
+    fsea_real K_g;
     fsea_real tau;     /* last command */
     unsigned int mode;
-    unsigned int status;
+    uint_least8_t status;
 } fsea_ctl_t;
 
 /* mode: FSEA_CTL_OPEN, _ZERO_FORCE or _IMPEDANCE; the gains are used in IMPEDANCE
  * mode only. An unknown mode falls back to OPEN and sets FSEA_CTL_STATUS_MODE. */
-static inline void fsea_ctl_init(fsea_ctl_t *ctl, unsigned int mode, fsea_real M_g,
+FSEA_INLINE void fsea_ctl_init(fsea_ctl_t *ctl, unsigned int mode, fsea_real M_g,
                                  fsea_real B_g, fsea_real K_g)
 {
-    const int impedance_ = mode == FSEA_CTL_IMPEDANCE;
     ctl->zi[0] = FSEA_LIT(0.0, 0.0);
     ctl->zi[1] = FSEA_LIT(0.0, 0.0);
     ctl->zc[0] = FSEA_LIT(0.0, 0.0);
@@ -136,9 +164,9 @@ static inline void fsea_ctl_init(fsea_ctl_t *ctl, unsigned int mode, fsea_real M
     ctl->zc[4] = FSEA_LIT(0.0, 0.0);
     ctl->zc[5] = FSEA_LIT(0.0, 0.0);
     ctl->zc[6] = FSEA_LIT(0.0, 0.0);
-    ctl->M_g = impedance_ ? M_g : FSEA_LIT(0.0, 0.0);
-    ctl->B_g = impedance_ ? B_g : FSEA_LIT(0.0, 0.0);
-    ctl->K_g = impedance_ ? K_g : FSEA_LIT(0.0, 0.0);
+    ctl->M_g = (mode == FSEA_CTL_IMPEDANCE) ? M_g : FSEA_LIT(0.0, 0.0);
+    ctl->B_g = (mode == FSEA_CTL_IMPEDANCE) ? B_g : FSEA_LIT(0.0, 0.0);
+    ctl->K_g = (mode == FSEA_CTL_IMPEDANCE) ? K_g : FSEA_LIT(0.0, 0.0);
     ctl->tau = FSEA_LIT(0.0, 0.0);
     ctl->status = 0u;
     ctl->mode = mode;
@@ -152,7 +180,7 @@ static inline void fsea_ctl_init(fsea_ctl_t *ctl, unsigned int mode, fsea_real M
  * kept): the differentiator at the load position, the force loop at its rest
  * with the measured force as reference. Samples that are not finite or beyond
  * their limits change nothing but the status. */
-static inline void fsea_ctl_rest_from(fsea_ctl_t *ctl, fsea_real theta_m, fsea_real x_s)
+FSEA_INLINE void fsea_ctl_rest_from(fsea_ctl_t *ctl, fsea_real theta_m, fsea_real x_s)
 {
     if (!(theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
         ctl->status |= (FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_CTL_STATUS_RANGE : FSEA_CTL_STATUS_INVALID;
@@ -175,7 +203,7 @@ static inline void fsea_ctl_rest_from(fsea_ctl_t *ctl, fsea_real theta_m, fsea_r
 
 /* One sample: ref (torque in OPEN mode, spring-force reference offset otherwise)
  * and the samples y[k]; returns the command tau_m[k] [N*m]. */
-static inline fsea_real fsea_ctl_step(fsea_ctl_t *ctl, fsea_real ref, fsea_real theta_m, fsea_real x_s)
+FSEA_INLINE fsea_real fsea_ctl_step(fsea_ctl_t *ctl, fsea_real ref, fsea_real theta_m, fsea_real x_s)
 {
     if (!(FSEA_FINITE(ref) && theta_m <= FSEA_LIMIT_THETA_M && theta_m >= -FSEA_LIMIT_THETA_M && x_s <= FSEA_LIMIT_X_S && x_s >= -FSEA_LIMIT_X_S)) {
         ctl->status |= (FSEA_FINITE(ref) && FSEA_FINITE(theta_m) && FSEA_FINITE(x_s)) ? FSEA_CTL_STATUS_RANGE : FSEA_CTL_STATUS_INVALID;

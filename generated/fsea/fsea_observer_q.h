@@ -2,7 +2,7 @@
  * Do not edit: change the topology file and run `rfsea-gen generate fsea.toml`.
  *
  * Force-sensing SEA: grounded stator, spring between the screw nut and the load
- * Topology file fsea.toml, sha256 b80ab9139d86ec8b02fc4f7a43c91e05bbc4c1b7009ce7f612fb71df8a00726e
+ * Topology file fsea.toml, sha256 b93922aeaa9d8017396d2775abad017770c028cb0a57a303926e159f24513947
  *
  * Integer-only Kalman filter: the steady-state filter of fsea_observer.h
  * in 32-bit integers with 64-bit sums, for cores without an FPU (Cortex-M0,
@@ -39,16 +39,20 @@
  *
  * Arithmetic, and why nothing overflows: every signal v (state, innovation,
  * input) is 32-bit and bounded by its saturation below 2^31; it is split as
- * v = vh 65536 + vl (vh = v >> 16, 0 <= vl < 65536). A coefficient is its
- * sign and magnitude; one below 2^16 multiplies both halves (16 x 16 -> 32
- * bits: one MULS each on a Cortex-M0, c vl unsigned), a larger one (< 2^28)
- * is split too (c = ch 65536 + cl: four such products); every product fits
- * 32 bits. The products
- * are summed in three int64 accumulators, recombined exactly, rounded half
- * up ((sum + 2^(s-1)) >> s) and saturated. The generator bounds every
- * accumulator from the saturation limits and the coefficients: the largest
- * is 2^57.8, below 2^62, so no signed overflow can occur for any
- * arguments (rfsea_gen.fixed.check_bounds). 13 short and 26 long products a step.
+ * v = vh 65536 + vl (vh = v >> 16, 0 <= vl < 65536). Each term of a row is
+ * floor(m v / 2^k): a coefficient magnitude m < 2^16 with a shift k of its own
+ * (so each keeps 16 significant bits) and the sign as += or -=, formed
+ * from m vh and m vl (16 x 16 -> 32 bits: one MULS each on a Cortex-M0,
+ * m vl unsigned); a term with k >= 32 is floor(m vh / 2^(k-16)) (one
+ * product). The terms are summed 6 guard bits below the output LSB, rounded
+ * half up ((sum + 2^(s-1)) >> s) and saturated. The generator bounds every
+ * partial product and accumulator from the saturation limits and the
+ * coefficients: 1 accumulators are provably within int32 and are int32,
+ * 7 are int64 (the largest is 2^41.2, below 2^62), so no signed
+ * overflow can occur for any arguments (rfsea_gen.fixed.check_bounds). An
+ * int64 row sums its products in int32 partials where their bounds allow
+ * (one per shift, added once as two words) and folds the old state in:
+ * 25 int64 additions, 39 two-product and 0 one-product terms a step.
  * Requires a compiler whose >> of a negative signed integer is arithmetic
  * (GCC, Clang, Arm Compiler, IAR: checked at compile time below).
  *
@@ -65,6 +69,25 @@
  * (below) chooses the products: the split ones (0, the default on a
  * Cortex-M0/M0+) or 32 x 32 -> 64 ones (1, the default on a Cortex-M3/M4/M7
  * and 64-bit hosts); both compute the same exact sums, so the same bits.
+ * The status word is uint_least8_t, the flags u-suffixed constants that fit it.
+ * Builds as C90 too (with __inline), given a 64-bit integer type (long long
+ * as an extension on a 32-bit target, as Keil ARMCC 5 has).
+ *
+ * MISRA C:2012 (cppcheck's misra addon, this header alone, both product
+ * forms): no mandatory finding; advisory ones remain, among them 12.1
+ * operator precedence, 15.5 several returns, 2.5 unused macros, 2.3 the
+ * unused typedef that checks >>.
+ * MISRA C:2012 deviations, all in the exact integer arithmetic:
+ *   Rule 10.1 (required): >> of signed values, in the 16-bit split, the
+ *     floored products and the rounding shift: they need an arithmetic shift
+ *     (a floor division by a power of two), which the typedef below checks
+ *     at compile time.
+ *   Rule 10.4 (required), Rule 10.7 (required), Rule 10.8 (required): a 16 x
+ *     16 bit product is formed in 32 bits (the low half's unsigned: both of
+ *     its factors are below 2^16) and then widened or summed into a wider
+ *     accumulator. Forming it in 64 bits would call __aeabi_lmul on a
+ *     Cortex-M0; widening it after is exact, since every product fits 32 bits
+ *     and every sum its accumulator (the bounds above).
  */
 #ifndef FSEA_OBSERVER_Q_H
 #define FSEA_OBSERVER_Q_H
@@ -119,12 +142,12 @@ typedef char fsea_q_arithmetic_shift_[((-8) >> 1) == -4 ? 1 : -1];
 /* Between calls x holds x[k|k-1], each state in its LSB. */
 typedef struct {
     int32_t x[5];
-    unsigned int status;
+    uint_least8_t status;
 } fsea_kfq_t;
 
 /* v saturated at +-limit (limit > 0), with flag set in *status when it was beyond */
-FSEA_Q_INLINE int32_t fsea_q_sat_(int64_t v, int32_t limit, unsigned int *status,
-                                 unsigned int flag)
+FSEA_Q_INLINE int32_t fsea_q_sat_(int64_t v, int32_t limit, uint_least8_t *status,
+                                 uint_least8_t flag)
 {
     if (v > limit) {
         *status |= flag;
@@ -152,7 +175,7 @@ FSEA_Q_INLINE void fsea_kfq_init(fsea_kfq_t *kf)
  * their limits start from zero, with the range flag set. */
 FSEA_Q_INLINE void fsea_kfq_init_from(fsea_kfq_t *kf, int32_t theta_m, int32_t x_s)
 {
-    unsigned int unused_ = 0u;  /* the rest is within the bounds by construction */
+    uint_least8_t unused_ = 0u;  /* the rest is within the bounds by construction */
     fsea_kfq_init(kf);
     if (!(theta_m <= FSEA_Q_Y_MAX_THETA_M && theta_m >= -FSEA_Q_Y_MAX_THETA_M && x_s <= FSEA_Q_Y_MAX_X_S && x_s >= -FSEA_Q_Y_MAX_X_S)) {
         kf->status = FSEA_Q_STATUS_RANGE;
@@ -205,34 +228,31 @@ FSEA_Q_INLINE int32_t fsea_kfq_step(fsea_kfq_t *kf, int32_t tau_m, int32_t theta
         int64_t cx_;
         {
 #if FSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(8192);
-            acc_ += (int64_t)12732 * x0_;
-            cx_ = acc_ >> 14;
+            int32_t acc_ = INT32_C(1);
+            acc_ += (int32_t)(((int64_t)50930 * x0_) >> 15);
+            cx_ = acc_ >> 1;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            mid_ += (int32_t)12732 * x0_h_;
-            low_ += 12732u * (uint32_t)x0_l_;
-            cx_ = (mid_ * INT64_C(65536) + low_ + INT64_C(8192)) >> 14;
+            int32_t acc_ = INT32_C(1);
+            acc_ += (int32_t)50930 * x0_h_ * INT32_C(2) + (int32_t)((50930u * (uint32_t)x0_l_) >> 15);
+            cx_ = acc_ >> 1;
 #endif
         }
         e0_ = fsea_q_sat_((int64_t)theta_m * INT64_C(64) - cx_, INT32_C(771293884), &kf->status, FSEA_Q_STATUS_STATE);
         {
 #if FSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(65536);
-            acc_ += (int64_t)-13351 * x0_;
-            acc_ += (int64_t)102400 * x1_;
-            cx_ = acc_ >> 17;
+            int64_t acc_ = INT64_C(32);
+            acc_ -= ((int64_t)53403 * x0_) >> 13;
+            acc_ += ((int64_t)51200 * x1_) >> 10;
+            cx_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)1 * x1_h_;
-            hl_ += (int32_t)1 * x1_l_;
-            mid_ -= (int32_t)13351 * x0_h_;
-            mid_ += (int32_t)36864 * x1_h_;
-            low_ -= 13351u * (uint32_t)x0_l_;
-            low_ += 36864u * (uint32_t)x1_l_;
-            cx_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(65536)) >> 17;
+            int32_t p_ = 0, g3_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((53403u * (uint32_t)x0_l_) >> 13);
+            p_ += (int32_t)((51200u * (uint32_t)x1_l_) >> 10);
+            g3_ -= (int32_t)53403 * x0_h_;
+            g6_ += (int32_t)51200 * x1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g3_ >> 29) * INT64_C(4294967296) + (int64_t)((uint32_t)g3_ << 3) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            cx_ = acc_ >> 6;
 #endif
         }
         e1_ = fsea_q_sat_((int64_t)x_s * INT64_C(256) - cx_, INT32_C(1034224663), &kf->status, FSEA_Q_STATUS_STATE);
@@ -250,216 +270,378 @@ FSEA_Q_INLINE int32_t fsea_kfq_step(fsea_kfq_t *kf, int32_t tau_m, int32_t theta
 #endif
         {
 #if FSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(33554432);
-            acc_ += (int64_t)174864534 * e0_;
-            acc_ += (int64_t)-642487 * e1_;
-            acc_ += (int64_t)10452581 * u0_;
-            acc_ += (int64_t)-11966 * x0_;
-            acc_ += (int64_t)91777 * x1_;
-            acc_ += (int64_t)136785102 * x2_;
-            acc_ += (int64_t)44547 * x3_;
-            acc_ += (int64_t)36 * x4_;
-            d0_ = acc_ >> 26;
+            int64_t acc_ = (int64_t)kf->x[0] * INT64_C(64) + INT64_C(32);
+            acc_ += ((int64_t)42692 * e0_) >> 8;
+            acc_ -= ((int64_t)40155 * e1_) >> 16;
+            acc_ += ((int64_t)40830 * u0_) >> 12;
+            acc_ -= ((int64_t)47863 * x0_) >> 22;
+            acc_ += ((int64_t)45889 * x1_) >> 19;
+            acc_ += ((int64_t)33395 * x2_) >> 8;
+            acc_ += ((int64_t)44547 * x3_) >> 20;
+            acc_ += ((int64_t)36516 * x4_) >> 30;
+            d0_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)2668 * e0_h_;
-            hh_ -= (int32_t)9 * e1_h_;
-            hh_ += (int32_t)159 * u0_h_;
-            hh_ += (int32_t)1 * x1_h_;
-            hh_ += (int32_t)2087 * x2_h_;
-            hl_ += (int32_t)2668 * e0_l_;
-            hl_ -= (int32_t)9 * e1_l_;
-            hl_ += (int32_t)159 * u0_l_;
-            hl_ += (int32_t)1 * x1_l_;
-            hl_ += (int32_t)2087 * x2_l_;
-            mid_ += (int32_t)14486 * e0_h_;
-            mid_ -= (int32_t)52663 * e1_h_;
-            mid_ += (int32_t)32357 * u0_h_;
-            mid_ -= (int32_t)11966 * x0_h_;
-            mid_ += (int32_t)26241 * x1_h_;
-            mid_ += (int32_t)11470 * x2_h_;
-            mid_ += (int32_t)44547 * x3_h_;
-            mid_ += (int32_t)36 * x4_h_;
-            low_ += 14486u * (uint32_t)e0_l_;
-            low_ -= 52663u * (uint32_t)e1_l_;
-            low_ += 32357u * (uint32_t)u0_l_;
-            low_ -= 11966u * (uint32_t)x0_l_;
-            low_ += 26241u * (uint32_t)x1_l_;
-            low_ += 11470u * (uint32_t)x2_l_;
-            low_ += 44547u * (uint32_t)x3_l_;
-            low_ += 36u * (uint32_t)x4_l_;
-            d0_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(33554432)) >> 26;
+            int32_t p_ = 0, g4_ = 0, g6_ = 0, g8_ = 0;
+            int64_t acc_;
+            p_ += (int32_t)((42692u * (uint32_t)e0_l_) >> 8);
+            p_ -= (int32_t)40155 * e1_h_ + (int32_t)((40155u * (uint32_t)e1_l_) >> 16);
+            p_ += (int32_t)((40830u * (uint32_t)u0_l_) >> 12);
+            p_ -= ((int32_t)47863 * x0_h_ + (int32_t)((47863u * (uint32_t)x0_l_) >> 16)) >> 6;
+            p_ += ((int32_t)45889 * x1_h_ + (int32_t)((45889u * (uint32_t)x1_l_) >> 16)) >> 3;
+            p_ += (int32_t)((33395u * (uint32_t)x2_l_) >> 8);
+            p_ += ((int32_t)44547 * x3_h_ + (int32_t)((44547u * (uint32_t)x3_l_) >> 16)) >> 4;
+            p_ += ((int32_t)36516 * x4_h_ + (int32_t)((36516u * (uint32_t)x4_l_) >> 16)) >> 14;
+            g4_ += (int32_t)40830 * u0_h_;
+            g6_ += kf->x[0];
+            g8_ += (int32_t)42692 * e0_h_;
+            g8_ += (int32_t)33395 * x2_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8);
+            d0_ = acc_ >> 6;
 #endif
         }
         {
 #if FSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(67108864);
-            acc_ += (int64_t)22024912 * e0_;
-            acc_ += (int64_t)166629875 * e1_;
-            acc_ += (int64_t)2282 * u0_;
-            acc_ += (int64_t)55997 * x0_;
-            acc_ += (int64_t)-429491 * x1_;
-            acc_ += (int64_t)54354 * x2_;
-            acc_ += (int64_t)136607658 * x3_;
-            acc_ += (int64_t)199140 * x4_;
-            d1_ = acc_ >> 27;
+            int64_t acc_ = (int64_t)kf->x[1] * INT64_C(64) + INT64_C(32);
+            acc_ += ((int64_t)43017 * e0_) >> 12;
+            acc_ += ((int64_t)40681 * e1_) >> 9;
+            acc_ += ((int64_t)36516 * u0_) >> 25;
+            acc_ += ((int64_t)55997 * x0_) >> 21;
+            acc_ -= ((int64_t)53686 * x1_) >> 18;
+            acc_ += ((int64_t)54354 * x2_) >> 21;
+            acc_ += ((int64_t)33351 * x3_) >> 9;
+            acc_ += ((int64_t)49785 * x4_) >> 19;
+            d1_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)336 * e0_h_;
-            hh_ += (int32_t)2542 * e1_h_;
-            hh_ -= (int32_t)6 * x1_h_;
-            hh_ += (int32_t)2084 * x3_h_;
-            hh_ += (int32_t)3 * x4_h_;
-            hl_ += (int32_t)336 * e0_l_;
-            hl_ += (int32_t)2542 * e1_l_;
-            hl_ -= (int32_t)6 * x1_l_;
-            hl_ += (int32_t)2084 * x3_l_;
-            hl_ += (int32_t)3 * x4_l_;
-            mid_ += (int32_t)4816 * e0_h_;
-            mid_ += (int32_t)37363 * e1_h_;
-            mid_ += (int32_t)2282 * u0_h_;
-            mid_ += (int32_t)55997 * x0_h_;
-            mid_ -= (int32_t)36275 * x1_h_;
-            mid_ += (int32_t)54354 * x2_h_;
-            mid_ += (int32_t)30634 * x3_h_;
-            mid_ += (int32_t)2532 * x4_h_;
-            low_ += 4816u * (uint32_t)e0_l_;
-            low_ += 37363u * (uint32_t)e1_l_;
-            low_ += 2282u * (uint32_t)u0_l_;
-            low_ += 55997u * (uint32_t)x0_l_;
-            low_ -= 36275u * (uint32_t)x1_l_;
-            low_ += 54354u * (uint32_t)x2_l_;
-            low_ += 30634u * (uint32_t)x3_l_;
-            low_ += 2532u * (uint32_t)x4_l_;
-            d1_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(67108864)) >> 27;
+            int32_t p_ = 0, g4_ = 0, g6_ = 0, g7_ = 0;
+            int64_t acc_;
+            p_ += (int32_t)((43017u * (uint32_t)e0_l_) >> 12);
+            p_ += (int32_t)((40681u * (uint32_t)e1_l_) >> 9);
+            p_ += ((int32_t)36516 * u0_h_ + (int32_t)((36516u * (uint32_t)u0_l_) >> 16)) >> 9;
+            p_ += ((int32_t)55997 * x0_h_ + (int32_t)((55997u * (uint32_t)x0_l_) >> 16)) >> 5;
+            p_ -= ((int32_t)53686 * x1_h_ + (int32_t)((53686u * (uint32_t)x1_l_) >> 16)) >> 2;
+            p_ += ((int32_t)54354 * x2_h_ + (int32_t)((54354u * (uint32_t)x2_l_) >> 16)) >> 5;
+            p_ += (int32_t)((33351u * (uint32_t)x3_l_) >> 9);
+            p_ += ((int32_t)49785 * x4_h_ + (int32_t)((49785u * (uint32_t)x4_l_) >> 16)) >> 3;
+            g4_ += (int32_t)43017 * e0_h_;
+            g6_ += kf->x[1];
+            g7_ += (int32_t)40681 * e1_h_;
+            g7_ += (int32_t)33351 * x3_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g7_ >> 25) * INT64_C(4294967296) + (int64_t)((uint32_t)g7_ << 7);
+            d1_ = acc_ >> 6;
 #endif
         }
         {
 #if FSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(134217728);
-            acc_ += (int64_t)178675966 * e0_;
-            acc_ += (int64_t)-589925 * e1_;
-            acc_ += (int64_t)40765137 * u0_;
-            acc_ += (int64_t)-46635 * x0_;
-            acc_ += (int64_t)357686 * x1_;
-            acc_ += (int64_t)-2565987 * x2_;
-            acc_ += (int64_t)234588 * x3_;
-            acc_ += (int64_t)253 * x4_;
-            d2_ = acc_ >> 28;
+            int64_t acc_ = (int64_t)kf->x[2] * INT64_C(64) + INT64_C(32);
+            acc_ += ((int64_t)43622 * e0_) >> 10;
+            acc_ -= ((int64_t)36870 * e1_) >> 18;
+            acc_ += ((int64_t)39810 * u0_) >> 12;
+            acc_ -= ((int64_t)46635 * x0_) >> 22;
+            acc_ += ((int64_t)44711 * x1_) >> 19;
+            acc_ -= ((int64_t)40094 * x2_) >> 16;
+            acc_ += ((int64_t)58647 * x3_) >> 20;
+            acc_ += ((int64_t)64795 * x4_) >> 30;
+            d2_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)2726 * e0_h_;
-            hh_ -= (int32_t)9 * e1_h_;
-            hh_ += (int32_t)622 * u0_h_;
-            hh_ += (int32_t)5 * x1_h_;
-            hh_ -= (int32_t)39 * x2_h_;
-            hh_ += (int32_t)3 * x3_h_;
-            hl_ += (int32_t)2726 * e0_l_;
-            hl_ -= (int32_t)9 * e1_l_;
-            hl_ += (int32_t)622 * u0_l_;
-            hl_ += (int32_t)5 * x1_l_;
-            hl_ -= (int32_t)39 * x2_l_;
-            hl_ += (int32_t)3 * x3_l_;
-            mid_ += (int32_t)24830 * e0_h_;
-            mid_ -= (int32_t)101 * e1_h_;
-            mid_ += (int32_t)1745 * u0_h_;
-            mid_ -= (int32_t)46635 * x0_h_;
-            mid_ += (int32_t)30006 * x1_h_;
-            mid_ -= (int32_t)10083 * x2_h_;
-            mid_ += (int32_t)37980 * x3_h_;
-            mid_ += (int32_t)253 * x4_h_;
-            low_ += 24830u * (uint32_t)e0_l_;
-            low_ -= 101u * (uint32_t)e1_l_;
-            low_ += 1745u * (uint32_t)u0_l_;
-            low_ -= 46635u * (uint32_t)x0_l_;
-            low_ += 30006u * (uint32_t)x1_l_;
-            low_ -= 10083u * (uint32_t)x2_l_;
-            low_ += 37980u * (uint32_t)x3_l_;
-            low_ += 253u * (uint32_t)x4_l_;
-            d2_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(134217728)) >> 28;
+            int32_t p_ = 0, g4_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ += (int32_t)((43622u * (uint32_t)e0_l_) >> 10);
+            p_ -= ((int32_t)36870 * e1_h_ + (int32_t)((36870u * (uint32_t)e1_l_) >> 16)) >> 2;
+            p_ += (int32_t)((39810u * (uint32_t)u0_l_) >> 12);
+            p_ -= ((int32_t)46635 * x0_h_ + (int32_t)((46635u * (uint32_t)x0_l_) >> 16)) >> 6;
+            p_ += ((int32_t)44711 * x1_h_ + (int32_t)((44711u * (uint32_t)x1_l_) >> 16)) >> 3;
+            p_ -= (int32_t)40094 * x2_h_ + (int32_t)((40094u * (uint32_t)x2_l_) >> 16);
+            p_ += ((int32_t)58647 * x3_h_ + (int32_t)((58647u * (uint32_t)x3_l_) >> 16)) >> 4;
+            p_ += ((int32_t)64795 * x4_h_ + (int32_t)((64795u * (uint32_t)x4_l_) >> 16)) >> 14;
+            g4_ += (int32_t)39810 * u0_h_;
+            g6_ += kf->x[2];
+            g6_ += (int32_t)43622 * e0_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d2_ = acc_ >> 6;
 #endif
         }
         {
 #if FSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(134217728);
-            acc_ += (int64_t)16976550 * e0_;
-            acc_ += (int64_t)126006764 * e1_;
-            acc_ += (int64_t)16199 * u0_;
-            acc_ += (int64_t)218248 * x0_;
-            acc_ += (int64_t)-1673946 * x1_;
-            acc_ += (int64_t)286235 * x2_;
-            acc_ += (int64_t)-3527079 * x3_;
-            acc_ += (int64_t)776180 * x4_;
-            d3_ = acc_ >> 28;
+            int64_t acc_ = (int64_t)kf->x[3] * INT64_C(64) + INT64_C(32);
+            acc_ += ((int64_t)33157 * e0_) >> 13;
+            acc_ += ((int64_t)61527 * e1_) >> 11;
+            acc_ += ((int64_t)64795 * u0_) >> 24;
+            acc_ += ((int64_t)54562 * x0_) >> 20;
+            acc_ -= ((int64_t)52311 * x1_) >> 17;
+            acc_ += ((int64_t)35779 * x2_) >> 19;
+            acc_ -= ((int64_t)55111 * x3_) >> 16;
+            acc_ += ((int64_t)48511 * x4_) >> 18;
+            d3_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)259 * e0_h_;
-            hh_ += (int32_t)1922 * e1_h_;
-            hh_ += (int32_t)3 * x0_h_;
-            hh_ -= (int32_t)25 * x1_h_;
-            hh_ += (int32_t)4 * x2_h_;
-            hh_ -= (int32_t)53 * x3_h_;
-            hh_ += (int32_t)11 * x4_h_;
-            hl_ += (int32_t)259 * e0_l_;
-            hl_ += (int32_t)1922 * e1_l_;
-            hl_ += (int32_t)3 * x0_l_;
-            hl_ -= (int32_t)25 * x1_l_;
-            hl_ += (int32_t)4 * x2_l_;
-            hl_ -= (int32_t)53 * x3_l_;
-            hl_ += (int32_t)11 * x4_l_;
-            mid_ += (int32_t)2726 * e0_h_;
-            mid_ += (int32_t)46572 * e1_h_;
-            mid_ += (int32_t)16199 * u0_h_;
-            mid_ += (int32_t)21640 * x0_h_;
-            mid_ -= (int32_t)35546 * x1_h_;
-            mid_ += (int32_t)24091 * x2_h_;
-            mid_ -= (int32_t)53671 * x3_h_;
-            mid_ += (int32_t)55284 * x4_h_;
-            low_ += 2726u * (uint32_t)e0_l_;
-            low_ += 46572u * (uint32_t)e1_l_;
-            low_ += 16199u * (uint32_t)u0_l_;
-            low_ += 21640u * (uint32_t)x0_l_;
-            low_ -= 35546u * (uint32_t)x1_l_;
-            low_ += 24091u * (uint32_t)x2_l_;
-            low_ -= 53671u * (uint32_t)x3_l_;
-            low_ += 55284u * (uint32_t)x4_l_;
-            d3_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(134217728)) >> 28;
+            int32_t p_ = 0, g3_ = 0, g5_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ += (int32_t)((33157u * (uint32_t)e0_l_) >> 13);
+            p_ += (int32_t)((61527u * (uint32_t)e1_l_) >> 11);
+            p_ += ((int32_t)64795 * u0_h_ + (int32_t)((64795u * (uint32_t)u0_l_) >> 16)) >> 8;
+            p_ += ((int32_t)54562 * x0_h_ + (int32_t)((54562u * (uint32_t)x0_l_) >> 16)) >> 4;
+            p_ -= ((int32_t)52311 * x1_h_ + (int32_t)((52311u * (uint32_t)x1_l_) >> 16)) >> 1;
+            p_ += ((int32_t)35779 * x2_h_ + (int32_t)((35779u * (uint32_t)x2_l_) >> 16)) >> 3;
+            p_ -= (int32_t)55111 * x3_h_ + (int32_t)((55111u * (uint32_t)x3_l_) >> 16);
+            p_ += ((int32_t)48511 * x4_h_ + (int32_t)((48511u * (uint32_t)x4_l_) >> 16)) >> 2;
+            g3_ += (int32_t)33157 * e0_h_;
+            g5_ += (int32_t)61527 * e1_h_;
+            g6_ += kf->x[3];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g3_ >> 29) * INT64_C(4294967296) + (int64_t)((uint32_t)g3_ << 3) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d3_ = acc_ >> 6;
 #endif
         }
         {
 #if FSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(1024);
-            acc_ += (int64_t)8888 * e0_;
-            acc_ += (int64_t)69090 * e1_;
-            d4_ = acc_ >> 11;
+            int64_t acc_ = (int64_t)kf->x[4] * INT64_C(64) + INT64_C(32);
+            acc_ += ((int64_t)35551 * e0_) >> 7;
+            acc_ += ((int64_t)34545 * e1_) >> 4;
+            d4_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)1 * e1_h_;
-            hl_ += (int32_t)1 * e1_l_;
-            mid_ += (int32_t)8888 * e0_h_;
-            mid_ += (int32_t)3554 * e1_h_;
-            low_ += 8888u * (uint32_t)e0_l_;
-            low_ += 3554u * (uint32_t)e1_l_;
-            d4_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(1024)) >> 11;
+            int32_t p_ = 0, g6_ = 0, g9_ = 0, g12_ = 0;
+            int64_t acc_;
+            p_ += (int32_t)((35551u * (uint32_t)e0_l_) >> 7);
+            p_ += (int32_t)((34545u * (uint32_t)e1_l_) >> 4);
+            g6_ += kf->x[4];
+            g9_ += (int32_t)35551 * e0_h_;
+            g12_ += (int32_t)34545 * e1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g9_ >> 23) * INT64_C(4294967296) + (int64_t)((uint32_t)g9_ << 9) + (int64_t)(g12_ >> 20) * INT64_C(4294967296) + (int64_t)((uint32_t)g12_ << 12);
+            d4_ = acc_ >> 6;
 #endif
         }
     }
-    kf->x[0] = fsea_q_sat_((int64_t)kf->x[0] + d0_, INT32_C(819787272), &kf->status, FSEA_Q_STATUS_STATE);
-    kf->x[1] = fsea_q_sat_((int64_t)kf->x[1] + d1_, INT32_C(873326791), &kf->status, FSEA_Q_STATUS_STATE);
-    kf->x[2] = fsea_q_sat_((int64_t)kf->x[2] + d2_, INT32_C(383010729), &kf->status, FSEA_Q_STATUS_STATE);
-    kf->x[3] = fsea_q_sat_((int64_t)kf->x[3] + d3_, INT32_C(441799385), &kf->status, FSEA_Q_STATUS_STATE);
-    kf->x[4] = fsea_q_sat_((int64_t)kf->x[4] + d4_, INT32_C(741081088), &kf->status, FSEA_Q_STATUS_STATE);
+    kf->x[0] = fsea_q_sat_(d0_, INT32_C(819787272), &kf->status, FSEA_Q_STATUS_STATE);
+    kf->x[1] = fsea_q_sat_(d1_, INT32_C(873326791), &kf->status, FSEA_Q_STATUS_STATE);
+    kf->x[2] = fsea_q_sat_(d2_, INT32_C(383010729), &kf->status, FSEA_Q_STATUS_STATE);
+    kf->x[3] = fsea_q_sat_(d3_, INT32_C(441799385), &kf->status, FSEA_Q_STATUS_STATE);
+    kf->x[4] = fsea_q_sat_(d4_, INT32_C(741081088), &kf->status, FSEA_Q_STATUS_STATE);
     return kf->x[4];  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
+}
+
+/* The integer EFO: the Q filters of fsea_observer.h's EFO in Q formats of
+ * their signals' counts, xi[j * 2 + i] the i-th derivative of signal j's filtered
+ * counts in counts / 2^gain (per s^i), saturated at its l1 bound
+ * (FSEA_Q_STATUS_STATE); the estimate in FSEA_Q_EST_LSB, saturated at
+ * FSEA_Q_EST_MAX. Rows as the Kalman filter's, on the deviations from rest
+ * xi - rest y (so rounding a coefficient cannot move a filter's DC gain):
+ *   xi[0] theta_m: counts / 2^9, |xi| <= 1073741823, rest 512 y
+ *   xi[1] theta_m': counts / 2^2, |xi| <= 971942321, rest 0 y
+ *   xi[2] x_s: counts / 2^10, |xi| <= 1073741823, rest 1024 y
+ *   xi[3] x_s': counts / 2^3, |xi| <= 971942321, rest 0 y
+ * 0 int32 and 5 int64 accumulators (the largest 2^39.0), 21 int64 additions,
+ * 13 two-product and 0 one-product terms a step. A sample beyond its accepted counts leaves
+ * the filters as they are and returns the last estimate (FSEA_Q_STATUS_RANGE). */
+typedef struct {
+    int32_t xi[4];
+    int32_t estimate;
+    uint_least8_t status;
+} fsea_efoq_t;
+
+FSEA_Q_INLINE void fsea_efoq_init(fsea_efoq_t *efo)
+{
+    efo->xi[0] = 0;
+    efo->xi[1] = 0;
+    efo->xi[2] = 0;
+    efo->xi[3] = 0;
+    efo->estimate = 0;
+    efo->status = 0u;
+}
+
+/* Start at rest at the counts y: every filter at its signal, the estimate the
+ * static one. Counts beyond their limits start from zero, with the range flag. */
+FSEA_Q_INLINE void fsea_efoq_init_from(fsea_efoq_t *efo, int32_t theta_m, int32_t x_s)
+{
+    uint_least8_t unused_ = 0u;  /* the rest is within the bounds by construction */
+    int64_t est_;
+    fsea_efoq_init(efo);
+    if (!(theta_m <= FSEA_Q_Y_MAX_THETA_M && theta_m >= -FSEA_Q_Y_MAX_THETA_M && x_s <= FSEA_Q_Y_MAX_X_S && x_s >= -FSEA_Q_Y_MAX_X_S)) {
+        efo->status = FSEA_Q_STATUS_RANGE;
+        return;
+    }
+    efo->xi[0] = theta_m * INT32_C(512);
+    efo->xi[2] = x_s * INT32_C(1024);
+    {
+        const int32_t x0_ = 0;
+        const int32_t x1_ = 0;
+        const int32_t x2_ = 0;
+        const int32_t x3_ = 0;
+        const int32_t y1_ = x_s;
+#if !FSEA_Q_WIDE_MULTIPLY
+        const int32_t x0_h_ = x0_ >> 16;
+        const int32_t x0_l_ = x0_ & 0xFFFF;
+        const int32_t x1_h_ = x1_ >> 16;
+        const int32_t x1_l_ = x1_ & 0xFFFF;
+        const int32_t x2_h_ = x2_ >> 16;
+        const int32_t x2_l_ = x2_ & 0xFFFF;
+        const int32_t x3_h_ = x3_ >> 16;
+        const int32_t x3_l_ = x3_ & 0xFFFF;
+        const int32_t y1_h_ = y1_ >> 16;
+        const int32_t y1_l_ = y1_ & 0xFFFF;
+#endif
+        {
+#if FSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = INT64_C(32);
+            acc_ -= ((int64_t)39323 * x0_) >> 12;
+            acc_ -= ((int64_t)64456 * x1_) >> 12;
+            acc_ -= ((int64_t)52541 * x2_) >> 9;
+            acc_ -= ((int64_t)60672 * x3_) >> 8;
+            acc_ += (int64_t)45232 * y1_;
+            est_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g4_ = 0, g7_ = 0, g8_ = 0, g16_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((39323u * (uint32_t)x0_l_) >> 12);
+            p_ -= (int32_t)((64456u * (uint32_t)x1_l_) >> 12);
+            p_ -= (int32_t)((52541u * (uint32_t)x2_l_) >> 9);
+            p_ -= (int32_t)((60672u * (uint32_t)x3_l_) >> 8);
+            g4_ -= (int32_t)39323 * x0_h_;
+            g7_ -= (int32_t)52541 * x2_h_;
+            g8_ -= (int32_t)60672 * x3_h_;
+            g16_ += (int32_t)45232 * y1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g7_ >> 25) * INT64_C(4294967296) + (int64_t)((uint32_t)g7_ << 7) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8) + (int64_t)(g16_ >> 16) * INT64_C(4294967296) + (int64_t)((uint32_t)g16_ << 16);
+            acc_ += (int64_t)((-((int32_t)64456 * x1_h_)) >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)(-((int32_t)64456 * x1_h_)) << 4);
+            acc_ += (int64_t)(45232u * (uint32_t)y1_l_);
+            est_ = acc_ >> 6;
+#endif
+        }
+    }
+    efo->estimate = fsea_q_sat_(est_, FSEA_Q_EST_MAX, &unused_, FSEA_Q_STATUS_STATE);
+    (void)unused_;
+}
+
+/* One sample: the estimate from the old filter states and the counts y[k] (as
+ * the float EFO), then the new filter states; returns it in FSEA_Q_EST_LSB. */
+FSEA_Q_INLINE int32_t fsea_efoq_step(fsea_efoq_t *efo, int32_t theta_m, int32_t x_s)
+{
+    int64_t est_;
+    int64_t d0_;
+    int64_t d1_;
+    int64_t d2_;
+    int64_t d3_;
+    if (!(theta_m <= FSEA_Q_Y_MAX_THETA_M && theta_m >= -FSEA_Q_Y_MAX_THETA_M && x_s <= FSEA_Q_Y_MAX_X_S && x_s >= -FSEA_Q_Y_MAX_X_S)) {
+        efo->status |= FSEA_Q_STATUS_RANGE;   /* the filters hold */
+        return efo->estimate;
+    }
+    {
+        const int32_t x0_ = efo->xi[0] - theta_m * INT32_C(512);
+        const int32_t x1_ = efo->xi[1];
+        const int32_t x2_ = efo->xi[2] - x_s * INT32_C(1024);
+        const int32_t x3_ = efo->xi[3];
+        const int32_t y1_ = x_s;
+#if !FSEA_Q_WIDE_MULTIPLY
+        const int32_t x0_h_ = x0_ >> 16;
+        const int32_t x0_l_ = x0_ & 0xFFFF;
+        const int32_t x1_h_ = x1_ >> 16;
+        const int32_t x1_l_ = x1_ & 0xFFFF;
+        const int32_t x2_h_ = x2_ >> 16;
+        const int32_t x2_l_ = x2_ & 0xFFFF;
+        const int32_t x3_h_ = x3_ >> 16;
+        const int32_t x3_l_ = x3_ & 0xFFFF;
+        const int32_t y1_h_ = y1_ >> 16;
+        const int32_t y1_l_ = y1_ & 0xFFFF;
+#endif
+        {
+#if FSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = INT64_C(32);
+            acc_ -= ((int64_t)39323 * x0_) >> 12;
+            acc_ -= ((int64_t)64456 * x1_) >> 12;
+            acc_ -= ((int64_t)52541 * x2_) >> 9;
+            acc_ -= ((int64_t)60672 * x3_) >> 8;
+            acc_ += (int64_t)45232 * y1_;
+            est_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g4_ = 0, g7_ = 0, g8_ = 0, g16_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((39323u * (uint32_t)x0_l_) >> 12);
+            p_ -= (int32_t)((64456u * (uint32_t)x1_l_) >> 12);
+            p_ -= (int32_t)((52541u * (uint32_t)x2_l_) >> 9);
+            p_ -= (int32_t)((60672u * (uint32_t)x3_l_) >> 8);
+            g4_ -= (int32_t)39323 * x0_h_;
+            g7_ -= (int32_t)52541 * x2_h_;
+            g8_ -= (int32_t)60672 * x3_h_;
+            g16_ += (int32_t)45232 * y1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g7_ >> 25) * INT64_C(4294967296) + (int64_t)((uint32_t)g7_ << 7) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8) + (int64_t)(g16_ >> 16) * INT64_C(4294967296) + (int64_t)((uint32_t)g16_ << 16);
+            acc_ += (int64_t)((-((int32_t)64456 * x1_h_)) >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)(-((int32_t)64456 * x1_h_)) << 4);
+            acc_ += (int64_t)(45232u * (uint32_t)y1_l_);
+            est_ = acc_ >> 6;
+#endif
+        }
+        {
+#if FSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = (int64_t)efo->xi[0] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)44483 * x0_) >> 16;
+            acc_ += ((int64_t)57691 * x1_) >> 13;
+            d0_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g3_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)44483 * x0_h_ + (int32_t)((44483u * (uint32_t)x0_l_) >> 16);
+            p_ += (int32_t)((57691u * (uint32_t)x1_l_) >> 13);
+            g3_ += (int32_t)57691 * x1_h_;
+            g6_ += efo->xi[0];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g3_ >> 29) * INT64_C(4294967296) + (int64_t)((uint32_t)g3_ << 3) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d0_ = acc_ >> 6;
+#endif
+        }
+        {
+#if FSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = (int64_t)efo->xi[1] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)43441 * x0_) >> 12;
+            acc_ -= ((int64_t)36789 * x1_) >> 11;
+            d1_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g4_ = 0, g5_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((43441u * (uint32_t)x0_l_) >> 12);
+            p_ -= (int32_t)((36789u * (uint32_t)x1_l_) >> 11);
+            g4_ -= (int32_t)43441 * x0_h_;
+            g5_ -= (int32_t)36789 * x1_h_;
+            g6_ += efo->xi[1];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d1_ = acc_ >> 6;
+#endif
+        }
+        {
+#if FSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = (int64_t)efo->xi[2] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)44483 * x2_) >> 16;
+            acc_ += ((int64_t)57691 * x3_) >> 13;
+            d2_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g3_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)44483 * x2_h_ + (int32_t)((44483u * (uint32_t)x2_l_) >> 16);
+            p_ += (int32_t)((57691u * (uint32_t)x3_l_) >> 13);
+            g3_ += (int32_t)57691 * x3_h_;
+            g6_ += efo->xi[2];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g3_ >> 29) * INT64_C(4294967296) + (int64_t)((uint32_t)g3_ << 3) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d2_ = acc_ >> 6;
+#endif
+        }
+        {
+#if FSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = (int64_t)efo->xi[3] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)43441 * x2_) >> 12;
+            acc_ -= ((int64_t)36789 * x3_) >> 11;
+            d3_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g4_ = 0, g5_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((43441u * (uint32_t)x2_l_) >> 12);
+            p_ -= (int32_t)((36789u * (uint32_t)x3_l_) >> 11);
+            g4_ -= (int32_t)43441 * x2_h_;
+            g5_ -= (int32_t)36789 * x3_h_;
+            g6_ += efo->xi[3];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d3_ = acc_ >> 6;
+#endif
+        }
+    }
+    efo->xi[0] = fsea_q_sat_(d0_, INT32_C(1073741823), &efo->status, FSEA_Q_STATUS_STATE);
+    efo->xi[1] = fsea_q_sat_(d1_, INT32_C(971942321), &efo->status, FSEA_Q_STATUS_STATE);
+    efo->xi[2] = fsea_q_sat_(d2_, INT32_C(1073741823), &efo->status, FSEA_Q_STATUS_STATE);
+    efo->xi[3] = fsea_q_sat_(d3_, INT32_C(971942321), &efo->status, FSEA_Q_STATUS_STATE);
+    efo->estimate = fsea_q_sat_(est_, FSEA_Q_EST_MAX, &efo->status, FSEA_Q_STATUS_STATE);
+    return efo->estimate;
 }
 
 #ifdef __cplusplus

@@ -2,7 +2,7 @@
 # Do not edit: change the topology file and run `rfsea-gen generate rfsea.toml`.
 #
 # Reaction-force-sensing SEA, unlumped model: the motor housing floats on the spring
-# Topology file rfsea.toml, sha256 f0958a210b20599b9a120104f4be327c18ca9563f4d510617f179059fd2b1e8d
+# Topology file rfsea.toml, sha256 896713506f6d8ab11a3834d37db044faa7931000bbc518ec727ebc01a0f35df9
 #
 # Use, from the firmware's CMakeLists.txt:
 #   add_subdirectory(path/to/generated/rfsea)

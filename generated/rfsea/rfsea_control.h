@@ -2,7 +2,7 @@
  * Do not edit: change the topology file and run `rfsea-gen generate rfsea.toml`.
  *
  * Reaction-force-sensing SEA, unlumped model: the motor housing floats on the spring
- * Topology file rfsea.toml, sha256 f0958a210b20599b9a120104f4be327c18ca9563f4d510617f179059fd2b1e8d
+ * Topology file rfsea.toml, sha256 896713506f6d8ab11a3834d37db044faa7931000bbc518ec727ebc01a0f35df9
  * Sample time 0.001 s (1000.0 Hz).
  *
  * Force and impedance control (Park, Paine & Oh 2017, Section IV, Fig. 12):
@@ -54,9 +54,26 @@
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++, in double and float.
+ *
+ * Portability: C99 and C++ (RFSEA_INLINE is static inline), and C90
+ * compilers such as Keil ARMCC 5 (RFSEA_INLINE falls back to static
+ * __inline; define it before the first include to choose another). The status
+ * word is uint_least8_t (<stdint.h>), the flags u-suffixed constants that fit it.
+ *
+ * MISRA C:2012 (cppcheck's misra addon, this header alone, float and double):
+ * no mandatory and no required finding; advisory ones remain (12.1 operator
+ * precedence, 15.5 several returns, 2.5 unused macros, 20.10 the ## of
+ * RFSEA_LIT).
+ * MISRA C:2012 deviations:
+ *   Rule 5.6 (required): the typedef rfsea_real is written in both
+ *     rfsea_observer.h and rfsea_control.h under one guard, so that
+ *     either header stands alone; a project that includes them in different
+ *     translation units sees two identical definitions of one type.
  */
 #ifndef RFSEA_CONTROL_H
 #define RFSEA_CONTROL_H
+
+#include <stdint.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -72,6 +89,16 @@ extern "C" {
 #endif
 #ifndef RFSEA_REAL
 #define RFSEA_REAL double
+#endif
+/* The storage class of every function: define it before the include to
+   override it. A C90 compiler (Keil ARMCC 5 and the like) has no inline, but
+   __inline. */
+#ifndef RFSEA_INLINE
+#if defined(__cplusplus) || (defined(__STDC_VERSION__) && __STDC_VERSION__ >= 199901L)
+#define RFSEA_INLINE static inline
+#else
+#define RFSEA_INLINE static __inline
+#endif
 #endif
 typedef RFSEA_REAL rfsea_real;
 
@@ -115,18 +142,19 @@ typedef RFSEA_REAL rfsea_real;
 typedef struct {
     rfsea_real zi[2];   /* filtered differentiator */
     rfsea_real zc[7];   /* inner force loop (C_ff, C_fb, disturbance observer) */
-    rfsea_real M_g, B_g, K_g;
+    rfsea_real M_g;
+    rfsea_real B_g;
+    rfsea_real K_g;
     rfsea_real tau;     /* last command */
     unsigned int mode;
-    unsigned int status;
+    uint_least8_t status;
 } rfsea_ctl_t;
 
 /* mode: RFSEA_CTL_OPEN, _ZERO_FORCE or _IMPEDANCE; the gains are used in IMPEDANCE
  * mode only. An unknown mode falls back to OPEN and sets RFSEA_CTL_STATUS_MODE. */
-static inline void rfsea_ctl_init(rfsea_ctl_t *ctl, unsigned int mode, rfsea_real M_g,
+RFSEA_INLINE void rfsea_ctl_init(rfsea_ctl_t *ctl, unsigned int mode, rfsea_real M_g,
                                  rfsea_real B_g, rfsea_real K_g)
 {
-    const int impedance_ = mode == RFSEA_CTL_IMPEDANCE;
     ctl->zi[0] = RFSEA_LIT(0.0, 0.0);
     ctl->zi[1] = RFSEA_LIT(0.0, 0.0);
     ctl->zc[0] = RFSEA_LIT(0.0, 0.0);
@@ -136,9 +164,9 @@ static inline void rfsea_ctl_init(rfsea_ctl_t *ctl, unsigned int mode, rfsea_rea
     ctl->zc[4] = RFSEA_LIT(0.0, 0.0);
     ctl->zc[5] = RFSEA_LIT(0.0, 0.0);
     ctl->zc[6] = RFSEA_LIT(0.0, 0.0);
-    ctl->M_g = impedance_ ? M_g : RFSEA_LIT(0.0, 0.0);
-    ctl->B_g = impedance_ ? B_g : RFSEA_LIT(0.0, 0.0);
-    ctl->K_g = impedance_ ? K_g : RFSEA_LIT(0.0, 0.0);
+    ctl->M_g = (mode == RFSEA_CTL_IMPEDANCE) ? M_g : RFSEA_LIT(0.0, 0.0);
+    ctl->B_g = (mode == RFSEA_CTL_IMPEDANCE) ? B_g : RFSEA_LIT(0.0, 0.0);
+    ctl->K_g = (mode == RFSEA_CTL_IMPEDANCE) ? K_g : RFSEA_LIT(0.0, 0.0);
     ctl->tau = RFSEA_LIT(0.0, 0.0);
     ctl->status = 0u;
     ctl->mode = mode;
@@ -152,7 +180,7 @@ static inline void rfsea_ctl_init(rfsea_ctl_t *ctl, unsigned int mode, rfsea_rea
  * kept): the differentiator at the load position, the force loop at its rest
  * with the measured force as reference. Samples that are not finite or beyond
  * their limits change nothing but the status. */
-static inline void rfsea_ctl_rest_from(rfsea_ctl_t *ctl, rfsea_real theta_m, rfsea_real x_s)
+RFSEA_INLINE void rfsea_ctl_rest_from(rfsea_ctl_t *ctl, rfsea_real theta_m, rfsea_real x_s)
 {
     if (!(theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
         ctl->status |= (RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_CTL_STATUS_RANGE : RFSEA_CTL_STATUS_INVALID;
@@ -175,7 +203,7 @@ static inline void rfsea_ctl_rest_from(rfsea_ctl_t *ctl, rfsea_real theta_m, rfs
 
 /* One sample: ref (torque in OPEN mode, spring-force reference offset otherwise)
  * and the samples y[k]; returns the command tau_m[k] [N*m]. */
-static inline rfsea_real rfsea_ctl_step(rfsea_ctl_t *ctl, rfsea_real ref, rfsea_real theta_m, rfsea_real x_s)
+RFSEA_INLINE rfsea_real rfsea_ctl_step(rfsea_ctl_t *ctl, rfsea_real ref, rfsea_real theta_m, rfsea_real x_s)
 {
     if (!(RFSEA_FINITE(ref) && theta_m <= RFSEA_LIMIT_THETA_M && theta_m >= -RFSEA_LIMIT_THETA_M && x_s <= RFSEA_LIMIT_X_S && x_s >= -RFSEA_LIMIT_X_S)) {
         ctl->status |= (RFSEA_FINITE(ref) && RFSEA_FINITE(theta_m) && RFSEA_FINITE(x_s)) ? RFSEA_CTL_STATUS_RANGE : RFSEA_CTL_STATUS_INVALID;

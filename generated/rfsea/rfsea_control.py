@@ -3,7 +3,7 @@
 Do not edit: change the topology file and run `rfsea-gen generate rfsea.toml`.
 
 Reaction-force-sensing SEA, unlumped model: the motor housing floats on the spring
-Topology file rfsea.toml, sha256 f0958a210b20599b9a120104f4be327c18ca9563f4d510617f179059fd2b1e8d.
+Topology file rfsea.toml, sha256 896713506f6d8ab11a3834d37db044faa7931000bbc518ec727ebc01a0f35df9.
 Sample time 0.001 s. The Python twin of rfsea_control.h; only numpy is needed.
 
 F_s = 141350.0*x_s (controlled force, N); x_l = 0.00012732365673542143*theta_m + 1.0*x_s (m).

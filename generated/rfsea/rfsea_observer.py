@@ -3,7 +3,7 @@
 Do not edit: change the topology file and run `rfsea-gen generate rfsea.toml`.
 
 Reaction-force-sensing SEA, unlumped model: the motor housing floats on the spring
-Topology file rfsea.toml, sha256 f0958a210b20599b9a120104f4be327c18ca9563f4d510617f179059fd2b1e8d.
+Topology file rfsea.toml, sha256 896713506f6d8ab11a3834d37db044faa7931000bbc518ec727ebc01a0f35df9.
 Model: linear, exact; sample time 0.001 s.
 
 State x (SI units): theta_m [rad], x_s [m], theta_m_dot [rad/s], x_s_dot [m/s], F_ext [N].

@@ -2,7 +2,7 @@
  * Do not edit: change the topology file and run `rfsea-gen generate rfsea.toml`.
  *
  * Reaction-force-sensing SEA, unlumped model: the motor housing floats on the spring
- * Topology file rfsea.toml, sha256 f0958a210b20599b9a120104f4be327c18ca9563f4d510617f179059fd2b1e8d
+ * Topology file rfsea.toml, sha256 896713506f6d8ab11a3834d37db044faa7931000bbc518ec727ebc01a0f35df9
  *
  * Integer-only Kalman filter: the steady-state filter of rfsea_observer.h
  * in 32-bit integers with 64-bit sums, for cores without an FPU (Cortex-M0,
@@ -39,16 +39,20 @@
  *
  * Arithmetic, and why nothing overflows: every signal v (state, innovation,
  * input) is 32-bit and bounded by its saturation below 2^31; it is split as
- * v = vh 65536 + vl (vh = v >> 16, 0 <= vl < 65536). A coefficient is its
- * sign and magnitude; one below 2^16 multiplies both halves (16 x 16 -> 32
- * bits: one MULS each on a Cortex-M0, c vl unsigned), a larger one (< 2^28)
- * is split too (c = ch 65536 + cl: four such products); every product fits
- * 32 bits. The products
- * are summed in three int64 accumulators, recombined exactly, rounded half
- * up ((sum + 2^(s-1)) >> s) and saturated. The generator bounds every
- * accumulator from the saturation limits and the coefficients: the largest
- * is 2^57.6, below 2^62, so no signed overflow can occur for any
- * arguments (rfsea_gen.fixed.check_bounds). 12 short and 22 long products a step.
+ * v = vh 65536 + vl (vh = v >> 16, 0 <= vl < 65536). Each term of a row is
+ * floor(m v / 2^k): a coefficient magnitude m < 2^16 with a shift k of its own
+ * (so each keeps 16 significant bits) and the sign as += or -=, formed
+ * from m vh and m vl (16 x 16 -> 32 bits: one MULS each on a Cortex-M0,
+ * m vl unsigned); a term with k >= 32 is floor(m vh / 2^(k-16)) (one
+ * product). The terms are summed 6 guard bits below the output LSB, rounded
+ * half up ((sum + 2^(s-1)) >> s) and saturated. The generator bounds every
+ * partial product and accumulator from the saturation limits and the
+ * coefficients: 2 accumulators are provably within int32 and are int32,
+ * 6 are int64 (the largest is 2^41.1, below 2^62), so no signed
+ * overflow can occur for any arguments (rfsea_gen.fixed.check_bounds). An
+ * int64 row sums its products in int32 partials where their bounds allow
+ * (one per shift, added once as two words) and folds the old state in:
+ * 22 int64 additions, 34 two-product and 0 one-product terms a step.
  * Requires a compiler whose >> of a negative signed integer is arithmetic
  * (GCC, Clang, Arm Compiler, IAR: checked at compile time below).
  *
@@ -65,6 +69,25 @@
  * (below) chooses the products: the split ones (0, the default on a
  * Cortex-M0/M0+) or 32 x 32 -> 64 ones (1, the default on a Cortex-M3/M4/M7
  * and 64-bit hosts); both compute the same exact sums, so the same bits.
+ * The status word is uint_least8_t, the flags u-suffixed constants that fit it.
+ * Builds as C90 too (with __inline), given a 64-bit integer type (long long
+ * as an extension on a 32-bit target, as Keil ARMCC 5 has).
+ *
+ * MISRA C:2012 (cppcheck's misra addon, this header alone, both product
+ * forms): no mandatory finding; advisory ones remain, among them 12.1
+ * operator precedence, 15.5 several returns, 2.5 unused macros, 2.3 the
+ * unused typedef that checks >>.
+ * MISRA C:2012 deviations, all in the exact integer arithmetic:
+ *   Rule 10.1 (required): >> of signed values, in the 16-bit split, the
+ *     floored products and the rounding shift: they need an arithmetic shift
+ *     (a floor division by a power of two), which the typedef below checks
+ *     at compile time.
+ *   Rule 10.4 (required), Rule 10.7 (required), Rule 10.8 (required): a 16 x
+ *     16 bit product is formed in 32 bits (the low half's unsigned: both of
+ *     its factors are below 2^16) and then widened or summed into a wider
+ *     accumulator. Forming it in 64 bits would call __aeabi_lmul on a
+ *     Cortex-M0; widening it after is exact, since every product fits 32 bits
+ *     and every sum its accumulator (the bounds above).
  */
 #ifndef RFSEA_OBSERVER_Q_H
 #define RFSEA_OBSERVER_Q_H
@@ -119,12 +142,12 @@ typedef char rfsea_q_arithmetic_shift_[((-8) >> 1) == -4 ? 1 : -1];
 /* Between calls x holds x[k|k-1], each state in its LSB. */
 typedef struct {
     int32_t x[5];
-    unsigned int status;
+    uint_least8_t status;
 } rfsea_kfq_t;
 
 /* v saturated at +-limit (limit > 0), with flag set in *status when it was beyond */
-RFSEA_Q_INLINE int32_t rfsea_q_sat_(int64_t v, int32_t limit, unsigned int *status,
-                                 unsigned int flag)
+RFSEA_Q_INLINE int32_t rfsea_q_sat_(int64_t v, int32_t limit, uint_least8_t *status,
+                                 uint_least8_t flag)
 {
     if (v > limit) {
         *status |= flag;
@@ -152,7 +175,7 @@ RFSEA_Q_INLINE void rfsea_kfq_init(rfsea_kfq_t *kf)
  * their limits start from zero, with the range flag set. */
 RFSEA_Q_INLINE void rfsea_kfq_init_from(rfsea_kfq_t *kf, int32_t theta_m, int32_t x_s)
 {
-    unsigned int unused_ = 0u;  /* the rest is within the bounds by construction */
+    uint_least8_t unused_ = 0u;  /* the rest is within the bounds by construction */
     rfsea_kfq_init(kf);
     if (!(theta_m <= RFSEA_Q_Y_MAX_THETA_M && theta_m >= -RFSEA_Q_Y_MAX_THETA_M && x_s <= RFSEA_Q_Y_MAX_X_S && x_s >= -RFSEA_Q_Y_MAX_X_S)) {
         kf->status = RFSEA_Q_STATUS_RANGE;
@@ -205,27 +228,25 @@ RFSEA_Q_INLINE int32_t rfsea_kfq_step(rfsea_kfq_t *kf, int32_t tau_m, int32_t th
         int64_t cx_;
         {
 #if RFSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(8192);
-            acc_ += (int64_t)12732 * x0_;
-            cx_ = acc_ >> 14;
+            int32_t acc_ = INT32_C(1);
+            acc_ += (int32_t)(((int64_t)50930 * x0_) >> 15);
+            cx_ = acc_ >> 1;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            mid_ += (int32_t)12732 * x0_h_;
-            low_ += 12732u * (uint32_t)x0_l_;
-            cx_ = (mid_ * INT64_C(65536) + low_ + INT64_C(8192)) >> 14;
+            int32_t acc_ = INT32_C(1);
+            acc_ += (int32_t)50930 * x0_h_ * INT32_C(2) + (int32_t)((50930u * (uint32_t)x0_l_) >> 15);
+            cx_ = acc_ >> 1;
 #endif
         }
         e0_ = rfsea_q_sat_((int64_t)theta_m * INT64_C(64) - cx_, INT32_C(774175224), &kf->status, RFSEA_Q_STATUS_STATE);
         {
 #if RFSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(8192);
-            acc_ += (int64_t)12800 * x1_;
-            cx_ = acc_ >> 14;
+            int32_t acc_ = INT32_C(1);
+            acc_ += (int32_t)(((int64_t)51200 * x1_) >> 15);
+            cx_ = acc_ >> 1;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            mid_ += (int32_t)12800 * x1_h_;
-            low_ += 12800u * (uint32_t)x1_l_;
-            cx_ = (mid_ * INT64_C(65536) + low_ + INT64_C(8192)) >> 14;
+            int32_t acc_ = INT32_C(1);
+            acc_ += (int32_t)51200 * x1_h_ * INT32_C(2) + (int32_t)((51200u * (uint32_t)x1_l_) >> 15);
+            cx_ = acc_ >> 1;
 #endif
         }
         e1_ = rfsea_q_sat_((int64_t)x_s * INT64_C(256) - cx_, INT32_C(949266479), &kf->status, RFSEA_Q_STATUS_STATE);
@@ -243,198 +264,371 @@ RFSEA_Q_INLINE int32_t rfsea_kfq_step(rfsea_kfq_t *kf, int32_t tau_m, int32_t th
 #endif
         {
 #if RFSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(33554432);
-            acc_ += (int64_t)174564862 * e0_;
-            acc_ += (int64_t)376895 * e1_;
-            acc_ += (int64_t)10273987 * u0_;
-            acc_ += (int64_t)62042 * x1_;
-            acc_ += (int64_t)136797049 * x2_;
-            acc_ += (int64_t)12611 * x3_;
-            acc_ += (int64_t)13095 * x4_;
-            d0_ = acc_ >> 26;
+            int64_t acc_ = (int64_t)kf->x[0] * INT64_C(64) + INT64_C(32);
+            acc_ += ((int64_t)42618 * e0_) >> 8;
+            acc_ += ((int64_t)47112 * e1_) >> 17;
+            acc_ += ((int64_t)40133 * u0_) >> 12;
+            acc_ += ((int64_t)62042 * x1_) >> 20;
+            acc_ += ((int64_t)33398 * x2_) >> 8;
+            acc_ += ((int64_t)50446 * x3_) >> 22;
+            acc_ += ((int64_t)52378 * x4_) >> 22;
+            d0_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)2663 * e0_h_;
-            hh_ += (int32_t)5 * e1_h_;
-            hh_ += (int32_t)156 * u0_h_;
-            hh_ += (int32_t)2087 * x2_h_;
-            hl_ += (int32_t)2663 * e0_l_;
-            hl_ += (int32_t)5 * e1_l_;
-            hl_ += (int32_t)156 * u0_l_;
-            hl_ += (int32_t)2087 * x2_l_;
-            mid_ += (int32_t)42494 * e0_h_;
-            mid_ += (int32_t)49215 * e1_h_;
-            mid_ += (int32_t)50371 * u0_h_;
-            mid_ += (int32_t)62042 * x1_h_;
-            mid_ += (int32_t)23417 * x2_h_;
-            mid_ += (int32_t)12611 * x3_h_;
-            mid_ += (int32_t)13095 * x4_h_;
-            low_ += 42494u * (uint32_t)e0_l_;
-            low_ += 49215u * (uint32_t)e1_l_;
-            low_ += 50371u * (uint32_t)u0_l_;
-            low_ += 62042u * (uint32_t)x1_l_;
-            low_ += 23417u * (uint32_t)x2_l_;
-            low_ += 12611u * (uint32_t)x3_l_;
-            low_ += 13095u * (uint32_t)x4_l_;
-            d0_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(33554432)) >> 26;
+            int32_t p_ = 0, g4_ = 0, g6_ = 0, g8_ = 0;
+            int64_t acc_;
+            p_ += (int32_t)((42618u * (uint32_t)e0_l_) >> 8);
+            p_ += ((int32_t)47112 * e1_h_ + (int32_t)((47112u * (uint32_t)e1_l_) >> 16)) >> 1;
+            p_ += (int32_t)((40133u * (uint32_t)u0_l_) >> 12);
+            p_ += ((int32_t)62042 * x1_h_ + (int32_t)((62042u * (uint32_t)x1_l_) >> 16)) >> 4;
+            p_ += (int32_t)((33398u * (uint32_t)x2_l_) >> 8);
+            p_ += ((int32_t)50446 * x3_h_ + (int32_t)((50446u * (uint32_t)x3_l_) >> 16)) >> 6;
+            p_ += ((int32_t)52378 * x4_h_ + (int32_t)((52378u * (uint32_t)x4_l_) >> 16)) >> 6;
+            g4_ += (int32_t)40133 * u0_h_;
+            g6_ += kf->x[0];
+            g8_ += (int32_t)42618 * e0_h_;
+            g8_ += (int32_t)33398 * x2_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8);
+            d0_ = acc_ >> 6;
 #endif
         }
         {
 #if RFSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(67108864);
-            acc_ += (int64_t)-15343542 * e0_;
-            acc_ += (int64_t)147719582 * e1_;
-            acc_ += (int64_t)-1840984 * u0_;
-            acc_ += (int64_t)-306517 * x1_;
-            acc_ += (int64_t)3417 * x2_;
-            acc_ += (int64_t)68345755 * x3_;
-            acc_ += (int64_t)134614 * x4_;
-            d1_ = acc_ >> 27;
+            int64_t acc_ = (int64_t)kf->x[1] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)59936 * e0_) >> 13;
+            acc_ += ((int64_t)36064 * e1_) >> 9;
+            acc_ -= ((int64_t)57531 * u0_) >> 16;
+            acc_ -= ((int64_t)38315 * x1_) >> 18;
+            acc_ += ((int64_t)54675 * x2_) >> 25;
+            acc_ += ((int64_t)33372 * x3_) >> 10;
+            acc_ += ((int64_t)33653 * x4_) >> 19;
+            d1_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ -= (int32_t)234 * e0_h_;
-            hh_ += (int32_t)2254 * e1_h_;
-            hh_ -= (int32_t)28 * u0_h_;
-            hh_ -= (int32_t)4 * x1_h_;
-            hh_ += (int32_t)1042 * x3_h_;
-            hh_ += (int32_t)2 * x4_h_;
-            hl_ -= (int32_t)234 * e0_l_;
-            hl_ += (int32_t)2254 * e1_l_;
-            hl_ -= (int32_t)28 * u0_l_;
-            hl_ -= (int32_t)4 * x1_l_;
-            hl_ += (int32_t)1042 * x3_l_;
-            hl_ += (int32_t)2 * x4_l_;
-            mid_ -= (int32_t)8118 * e0_h_;
-            mid_ += (int32_t)1438 * e1_h_;
-            mid_ -= (int32_t)5976 * u0_h_;
-            mid_ -= (int32_t)44373 * x1_h_;
-            mid_ += (int32_t)3417 * x2_h_;
-            mid_ += (int32_t)57243 * x3_h_;
-            mid_ += (int32_t)3542 * x4_h_;
-            low_ -= 8118u * (uint32_t)e0_l_;
-            low_ += 1438u * (uint32_t)e1_l_;
-            low_ -= 5976u * (uint32_t)u0_l_;
-            low_ -= 44373u * (uint32_t)x1_l_;
-            low_ += 3417u * (uint32_t)x2_l_;
-            low_ += 57243u * (uint32_t)x3_l_;
-            low_ += 3542u * (uint32_t)x4_l_;
-            d1_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(67108864)) >> 27;
+            int32_t p_ = 0, g3_ = 0, g6_ = 0, g7_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((59936u * (uint32_t)e0_l_) >> 13);
+            p_ += (int32_t)((36064u * (uint32_t)e1_l_) >> 9);
+            p_ -= (int32_t)57531 * u0_h_ + (int32_t)((57531u * (uint32_t)u0_l_) >> 16);
+            p_ -= ((int32_t)38315 * x1_h_ + (int32_t)((38315u * (uint32_t)x1_l_) >> 16)) >> 2;
+            p_ += ((int32_t)54675 * x2_h_ + (int32_t)((54675u * (uint32_t)x2_l_) >> 16)) >> 9;
+            p_ += (int32_t)((33372u * (uint32_t)x3_l_) >> 10);
+            p_ += ((int32_t)33653 * x4_h_ + (int32_t)((33653u * (uint32_t)x4_l_) >> 16)) >> 3;
+            g3_ -= (int32_t)59936 * e0_h_;
+            g6_ += kf->x[1];
+            g6_ += (int32_t)33372 * x3_h_;
+            g7_ += (int32_t)36064 * e1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g3_ >> 29) * INT64_C(4294967296) + (int64_t)((uint32_t)g3_ << 3) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g7_ >> 25) * INT64_C(4294967296) + (int64_t)((uint32_t)g7_ << 7);
+            d1_ = acc_ >> 6;
 #endif
         }
         {
 #if RFSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(33554432);
-            acc_ += (int64_t)44592574 * e0_;
-            acc_ += (int64_t)513284 * e1_;
-            acc_ += (int64_t)10017390 * u0_;
-            acc_ += (int64_t)60467 * x1_;
-            acc_ += (int64_t)-625882 * x2_;
-            acc_ += (int64_t)17446 * x3_;
-            acc_ += (int64_t)12779 * x4_;
-            d2_ = acc_ >> 26;
+            int64_t acc_ = (int64_t)kf->x[2] * INT64_C(64) + INT64_C(32);
+            acc_ += ((int64_t)43547 * e0_) >> 10;
+            acc_ += ((int64_t)64161 * e1_) >> 17;
+            acc_ += ((int64_t)39130 * u0_) >> 12;
+            acc_ += ((int64_t)60467 * x1_) >> 20;
+            acc_ -= ((int64_t)39118 * x2_) >> 16;
+            acc_ += ((int64_t)34891 * x3_) >> 21;
+            acc_ += ((int64_t)51117 * x4_) >> 22;
+            d2_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)680 * e0_h_;
-            hh_ += (int32_t)7 * e1_h_;
-            hh_ += (int32_t)152 * u0_h_;
-            hh_ -= (int32_t)9 * x2_h_;
-            hl_ += (int32_t)680 * e0_l_;
-            hl_ += (int32_t)7 * e1_l_;
-            hl_ += (int32_t)152 * u0_l_;
-            hl_ -= (int32_t)9 * x2_l_;
-            mid_ += (int32_t)28094 * e0_h_;
-            mid_ += (int32_t)54532 * e1_h_;
-            mid_ += (int32_t)55918 * u0_h_;
-            mid_ += (int32_t)60467 * x1_h_;
-            mid_ -= (int32_t)36058 * x2_h_;
-            mid_ += (int32_t)17446 * x3_h_;
-            mid_ += (int32_t)12779 * x4_h_;
-            low_ += 28094u * (uint32_t)e0_l_;
-            low_ += 54532u * (uint32_t)e1_l_;
-            low_ += 55918u * (uint32_t)u0_l_;
-            low_ += 60467u * (uint32_t)x1_l_;
-            low_ -= 36058u * (uint32_t)x2_l_;
-            low_ += 17446u * (uint32_t)x3_l_;
-            low_ += 12779u * (uint32_t)x4_l_;
-            d2_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(33554432)) >> 26;
+            int32_t p_ = 0, g4_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ += (int32_t)((43547u * (uint32_t)e0_l_) >> 10);
+            p_ += ((int32_t)64161 * e1_h_ + (int32_t)((64161u * (uint32_t)e1_l_) >> 16)) >> 1;
+            p_ += (int32_t)((39130u * (uint32_t)u0_l_) >> 12);
+            p_ += ((int32_t)60467 * x1_h_ + (int32_t)((60467u * (uint32_t)x1_l_) >> 16)) >> 4;
+            p_ -= (int32_t)39118 * x2_h_ + (int32_t)((39118u * (uint32_t)x2_l_) >> 16);
+            p_ += ((int32_t)34891 * x3_h_ + (int32_t)((34891u * (uint32_t)x3_l_) >> 16)) >> 5;
+            p_ += ((int32_t)51117 * x4_h_ + (int32_t)((51117u * (uint32_t)x4_l_) >> 16)) >> 6;
+            g4_ += (int32_t)39130 * u0_h_;
+            g6_ += kf->x[2];
+            g6_ += (int32_t)43547 * e0_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d2_ = acc_ >> 6;
 #endif
         }
         {
 #if RFSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(67108864);
-            acc_ += (int64_t)-19395475 * e0_;
-            acc_ += (int64_t)101144551 * e1_;
-            acc_ += (int64_t)-7177033 * u0_;
-            acc_ += (int64_t)-1195002 * x1_;
-            acc_ += (int64_t)13302 * x2_;
-            acc_ += (int64_t)-1559393 * x3_;
-            acc_ += (int64_t)524813 * x4_;
-            d3_ = acc_ >> 27;
+            int64_t acc_ = (int64_t)kf->x[3] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)37882 * e0_) >> 12;
+            acc_ += ((int64_t)49387 * e1_) >> 10;
+            acc_ -= ((int64_t)56071 * u0_) >> 14;
+            acc_ -= ((int64_t)37344 * x1_) >> 16;
+            acc_ += ((int64_t)53207 * x2_) >> 23;
+            acc_ -= ((int64_t)48731 * x3_) >> 16;
+            acc_ += ((int64_t)32801 * x4_) >> 17;
+            d3_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ -= (int32_t)295 * e0_h_;
-            hh_ += (int32_t)1543 * e1_h_;
-            hh_ -= (int32_t)109 * u0_h_;
-            hh_ -= (int32_t)18 * x1_h_;
-            hh_ -= (int32_t)23 * x3_h_;
-            hh_ += (int32_t)8 * x4_h_;
-            hl_ -= (int32_t)295 * e0_l_;
-            hl_ += (int32_t)1543 * e1_l_;
-            hl_ -= (int32_t)109 * u0_l_;
-            hl_ -= (int32_t)18 * x1_l_;
-            hl_ -= (int32_t)23 * x3_l_;
-            hl_ += (int32_t)8 * x4_l_;
-            mid_ -= (int32_t)62355 * e0_h_;
-            mid_ += (int32_t)22503 * e1_h_;
-            mid_ -= (int32_t)33609 * u0_h_;
-            mid_ -= (int32_t)15354 * x1_h_;
-            mid_ += (int32_t)13302 * x2_h_;
-            mid_ -= (int32_t)52065 * x3_h_;
-            mid_ += (int32_t)525 * x4_h_;
-            low_ -= 62355u * (uint32_t)e0_l_;
-            low_ += 22503u * (uint32_t)e1_l_;
-            low_ -= 33609u * (uint32_t)u0_l_;
-            low_ -= 15354u * (uint32_t)x1_l_;
-            low_ += 13302u * (uint32_t)x2_l_;
-            low_ -= 52065u * (uint32_t)x3_l_;
-            low_ += 525u * (uint32_t)x4_l_;
-            d3_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(67108864)) >> 27;
+            int32_t p_ = 0, g2_ = 0, g4_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((37882u * (uint32_t)e0_l_) >> 12);
+            p_ += (int32_t)((49387u * (uint32_t)e1_l_) >> 10);
+            p_ -= (int32_t)((56071u * (uint32_t)u0_l_) >> 14);
+            p_ -= (int32_t)37344 * x1_h_ + (int32_t)((37344u * (uint32_t)x1_l_) >> 16);
+            p_ += ((int32_t)53207 * x2_h_ + (int32_t)((53207u * (uint32_t)x2_l_) >> 16)) >> 7;
+            p_ -= (int32_t)48731 * x3_h_ + (int32_t)((48731u * (uint32_t)x3_l_) >> 16);
+            p_ += ((int32_t)32801 * x4_h_ + (int32_t)((32801u * (uint32_t)x4_l_) >> 16)) >> 1;
+            g2_ -= (int32_t)56071 * u0_h_;
+            g4_ -= (int32_t)37882 * e0_h_;
+            g6_ += kf->x[3];
+            g6_ += (int32_t)49387 * e1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g2_ >> 30) * INT64_C(4294967296) + (int64_t)((uint32_t)g2_ << 2) + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d3_ = acc_ >> 6;
 #endif
         }
         {
 #if RFSEA_Q_WIDE_MULTIPLY
-            int64_t acc_ = INT64_C(1024);
-            acc_ += (int64_t)10111 * e0_;
-            acc_ += (int64_t)73139 * e1_;
-            d4_ = acc_ >> 11;
+            int64_t acc_ = (int64_t)kf->x[4] * INT64_C(64) + INT64_C(32);
+            acc_ += ((int64_t)40443 * e0_) >> 7;
+            acc_ += ((int64_t)36570 * e1_) >> 4;
+            d4_ = acc_ >> 6;
 #else
-            int64_t mid_ = 0, low_ = 0;
-            int32_t hh_ = 0;
-            int32_t hl_ = 0;
-            hh_ += (int32_t)1 * e1_h_;
-            hl_ += (int32_t)1 * e1_l_;
-            mid_ += (int32_t)10111 * e0_h_;
-            mid_ += (int32_t)7603 * e1_h_;
-            low_ += 10111u * (uint32_t)e0_l_;
-            low_ += 7603u * (uint32_t)e1_l_;
-            d4_ = ((int64_t)hh_ * INT64_C(4294967296) + ((int64_t)hl_ + mid_) * INT64_C(65536) + low_ + INT64_C(1024)) >> 11;
+            int32_t p_ = 0, g6_ = 0, g9_ = 0, g12_ = 0;
+            int64_t acc_;
+            p_ += (int32_t)((40443u * (uint32_t)e0_l_) >> 7);
+            p_ += (int32_t)((36570u * (uint32_t)e1_l_) >> 4);
+            g6_ += kf->x[4];
+            g9_ += (int32_t)40443 * e0_h_;
+            g12_ += (int32_t)36570 * e1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g9_ >> 23) * INT64_C(4294967296) + (int64_t)((uint32_t)g9_ << 9) + (int64_t)(g12_ >> 20) * INT64_C(4294967296) + (int64_t)((uint32_t)g12_ << 12);
+            d4_ = acc_ >> 6;
 #endif
         }
     }
-    kf->x[0] = rfsea_q_sat_((int64_t)kf->x[0] + d0_, INT32_C(823494970), &kf->status, RFSEA_Q_STATUS_STATE);
-    kf->x[1] = rfsea_q_sat_((int64_t)kf->x[1] + d1_, INT32_C(871463709), &kf->status, RFSEA_Q_STATUS_STATE);
-    kf->x[2] = rfsea_q_sat_((int64_t)kf->x[2] + d2_, INT32_C(390114554), &kf->status, RFSEA_Q_STATUS_STATE);
-    kf->x[3] = rfsea_q_sat_((int64_t)kf->x[3] + d3_, INT32_C(861632674), &kf->status, RFSEA_Q_STATUS_STATE);
-    kf->x[4] = rfsea_q_sat_((int64_t)kf->x[4] + d4_, INT32_C(741081088), &kf->status, RFSEA_Q_STATUS_STATE);
+    kf->x[0] = rfsea_q_sat_(d0_, INT32_C(823494970), &kf->status, RFSEA_Q_STATUS_STATE);
+    kf->x[1] = rfsea_q_sat_(d1_, INT32_C(871463709), &kf->status, RFSEA_Q_STATUS_STATE);
+    kf->x[2] = rfsea_q_sat_(d2_, INT32_C(390114554), &kf->status, RFSEA_Q_STATUS_STATE);
+    kf->x[3] = rfsea_q_sat_(d3_, INT32_C(861632674), &kf->status, RFSEA_Q_STATUS_STATE);
+    kf->x[4] = rfsea_q_sat_(d4_, INT32_C(741081088), &kf->status, RFSEA_Q_STATUS_STATE);
     return kf->x[4];  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
+}
+
+/* The integer EFO: the Q filters of rfsea_observer.h's EFO in Q formats of
+ * their signals' counts, xi[j * 2 + i] the i-th derivative of signal j's filtered
+ * counts in counts / 2^gain (per s^i), saturated at its l1 bound
+ * (RFSEA_Q_STATUS_STATE); the estimate in RFSEA_Q_EST_LSB, saturated at
+ * RFSEA_Q_EST_MAX. Rows as the Kalman filter's, on the deviations from rest
+ * xi - rest y (so rounding a coefficient cannot move a filter's DC gain):
+ *   xi[0] theta_m: counts / 2^9, |xi| <= 1073741823, rest 512 y
+ *   xi[1] theta_m': counts / 2^2, |xi| <= 971942321, rest 0 y
+ *   xi[2] x_s: counts / 2^10, |xi| <= 1073741823, rest 1024 y
+ *   xi[3] x_s': counts / 2^3, |xi| <= 971942321, rest 0 y
+ * 0 int32 and 5 int64 accumulators (the largest 2^39.5), 21 int64 additions,
+ * 13 two-product and 0 one-product terms a step. A sample beyond its accepted counts leaves
+ * the filters as they are and returns the last estimate (RFSEA_Q_STATUS_RANGE). */
+typedef struct {
+    int32_t xi[4];
+    int32_t estimate;
+    uint_least8_t status;
+} rfsea_efoq_t;
+
+RFSEA_Q_INLINE void rfsea_efoq_init(rfsea_efoq_t *efo)
+{
+    efo->xi[0] = 0;
+    efo->xi[1] = 0;
+    efo->xi[2] = 0;
+    efo->xi[3] = 0;
+    efo->estimate = 0;
+    efo->status = 0u;
+}
+
+/* Start at rest at the counts y: every filter at its signal, the estimate the
+ * static one. Counts beyond their limits start from zero, with the range flag. */
+RFSEA_Q_INLINE void rfsea_efoq_init_from(rfsea_efoq_t *efo, int32_t theta_m, int32_t x_s)
+{
+    uint_least8_t unused_ = 0u;  /* the rest is within the bounds by construction */
+    int64_t est_;
+    rfsea_efoq_init(efo);
+    if (!(theta_m <= RFSEA_Q_Y_MAX_THETA_M && theta_m >= -RFSEA_Q_Y_MAX_THETA_M && x_s <= RFSEA_Q_Y_MAX_X_S && x_s >= -RFSEA_Q_Y_MAX_X_S)) {
+        efo->status = RFSEA_Q_STATUS_RANGE;
+        return;
+    }
+    efo->xi[0] = theta_m * INT32_C(512);
+    efo->xi[2] = x_s * INT32_C(1024);
+    {
+        const int32_t x0_ = 0;
+        const int32_t x1_ = 0;
+        const int32_t x2_ = 0;
+        const int32_t x3_ = 0;
+        const int32_t y1_ = x_s;
+#if !RFSEA_Q_WIDE_MULTIPLY
+        const int32_t x0_h_ = x0_ >> 16;
+        const int32_t x0_l_ = x0_ & 0xFFFF;
+        const int32_t x1_h_ = x1_ >> 16;
+        const int32_t x1_l_ = x1_ & 0xFFFF;
+        const int32_t x2_h_ = x2_ >> 16;
+        const int32_t x2_l_ = x2_ & 0xFFFF;
+        const int32_t x3_h_ = x3_ >> 16;
+        const int32_t x3_l_ = x3_ & 0xFFFF;
+        const int32_t y1_h_ = y1_ >> 16;
+        const int32_t y1_l_ = y1_ & 0xFFFF;
+#endif
+        {
+#if RFSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = INT64_C(32);
+            acc_ -= ((int64_t)39323 * x0_) >> 12;
+            acc_ -= ((int64_t)64456 * x1_) >> 12;
+            acc_ -= ((int64_t)43307 * x2_) >> 8;
+            acc_ -= ((int64_t)44355 * x3_) >> 7;
+            acc_ += (int64_t)45232 * y1_;
+            est_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g4_ = 0, g8_ = 0, g9_ = 0, g16_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((39323u * (uint32_t)x0_l_) >> 12);
+            p_ -= (int32_t)((64456u * (uint32_t)x1_l_) >> 12);
+            p_ -= (int32_t)((43307u * (uint32_t)x2_l_) >> 8);
+            p_ -= (int32_t)((44355u * (uint32_t)x3_l_) >> 7);
+            g4_ -= (int32_t)39323 * x0_h_;
+            g8_ -= (int32_t)43307 * x2_h_;
+            g9_ -= (int32_t)44355 * x3_h_;
+            g16_ += (int32_t)45232 * y1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8) + (int64_t)(g9_ >> 23) * INT64_C(4294967296) + (int64_t)((uint32_t)g9_ << 9) + (int64_t)(g16_ >> 16) * INT64_C(4294967296) + (int64_t)((uint32_t)g16_ << 16);
+            acc_ += (int64_t)((-((int32_t)64456 * x1_h_)) >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)(-((int32_t)64456 * x1_h_)) << 4);
+            acc_ += (int64_t)(45232u * (uint32_t)y1_l_);
+            est_ = acc_ >> 6;
+#endif
+        }
+    }
+    efo->estimate = rfsea_q_sat_(est_, RFSEA_Q_EST_MAX, &unused_, RFSEA_Q_STATUS_STATE);
+    (void)unused_;
+}
+
+/* One sample: the estimate from the old filter states and the counts y[k] (as
+ * the float EFO), then the new filter states; returns it in RFSEA_Q_EST_LSB. */
+RFSEA_Q_INLINE int32_t rfsea_efoq_step(rfsea_efoq_t *efo, int32_t theta_m, int32_t x_s)
+{
+    int64_t est_;
+    int64_t d0_;
+    int64_t d1_;
+    int64_t d2_;
+    int64_t d3_;
+    if (!(theta_m <= RFSEA_Q_Y_MAX_THETA_M && theta_m >= -RFSEA_Q_Y_MAX_THETA_M && x_s <= RFSEA_Q_Y_MAX_X_S && x_s >= -RFSEA_Q_Y_MAX_X_S)) {
+        efo->status |= RFSEA_Q_STATUS_RANGE;   /* the filters hold */
+        return efo->estimate;
+    }
+    {
+        const int32_t x0_ = efo->xi[0] - theta_m * INT32_C(512);
+        const int32_t x1_ = efo->xi[1];
+        const int32_t x2_ = efo->xi[2] - x_s * INT32_C(1024);
+        const int32_t x3_ = efo->xi[3];
+        const int32_t y1_ = x_s;
+#if !RFSEA_Q_WIDE_MULTIPLY
+        const int32_t x0_h_ = x0_ >> 16;
+        const int32_t x0_l_ = x0_ & 0xFFFF;
+        const int32_t x1_h_ = x1_ >> 16;
+        const int32_t x1_l_ = x1_ & 0xFFFF;
+        const int32_t x2_h_ = x2_ >> 16;
+        const int32_t x2_l_ = x2_ & 0xFFFF;
+        const int32_t x3_h_ = x3_ >> 16;
+        const int32_t x3_l_ = x3_ & 0xFFFF;
+        const int32_t y1_h_ = y1_ >> 16;
+        const int32_t y1_l_ = y1_ & 0xFFFF;
+#endif
+        {
+#if RFSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = INT64_C(32);
+            acc_ -= ((int64_t)39323 * x0_) >> 12;
+            acc_ -= ((int64_t)64456 * x1_) >> 12;
+            acc_ -= ((int64_t)43307 * x2_) >> 8;
+            acc_ -= ((int64_t)44355 * x3_) >> 7;
+            acc_ += (int64_t)45232 * y1_;
+            est_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g4_ = 0, g8_ = 0, g9_ = 0, g16_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((39323u * (uint32_t)x0_l_) >> 12);
+            p_ -= (int32_t)((64456u * (uint32_t)x1_l_) >> 12);
+            p_ -= (int32_t)((43307u * (uint32_t)x2_l_) >> 8);
+            p_ -= (int32_t)((44355u * (uint32_t)x3_l_) >> 7);
+            g4_ -= (int32_t)39323 * x0_h_;
+            g8_ -= (int32_t)43307 * x2_h_;
+            g9_ -= (int32_t)44355 * x3_h_;
+            g16_ += (int32_t)45232 * y1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8) + (int64_t)(g9_ >> 23) * INT64_C(4294967296) + (int64_t)((uint32_t)g9_ << 9) + (int64_t)(g16_ >> 16) * INT64_C(4294967296) + (int64_t)((uint32_t)g16_ << 16);
+            acc_ += (int64_t)((-((int32_t)64456 * x1_h_)) >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)(-((int32_t)64456 * x1_h_)) << 4);
+            acc_ += (int64_t)(45232u * (uint32_t)y1_l_);
+            est_ = acc_ >> 6;
+#endif
+        }
+        {
+#if RFSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = (int64_t)efo->xi[0] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)44483 * x0_) >> 16;
+            acc_ += ((int64_t)57691 * x1_) >> 13;
+            d0_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g3_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)44483 * x0_h_ + (int32_t)((44483u * (uint32_t)x0_l_) >> 16);
+            p_ += (int32_t)((57691u * (uint32_t)x1_l_) >> 13);
+            g3_ += (int32_t)57691 * x1_h_;
+            g6_ += efo->xi[0];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g3_ >> 29) * INT64_C(4294967296) + (int64_t)((uint32_t)g3_ << 3) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d0_ = acc_ >> 6;
+#endif
+        }
+        {
+#if RFSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = (int64_t)efo->xi[1] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)43441 * x0_) >> 12;
+            acc_ -= ((int64_t)36789 * x1_) >> 11;
+            d1_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g4_ = 0, g5_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((43441u * (uint32_t)x0_l_) >> 12);
+            p_ -= (int32_t)((36789u * (uint32_t)x1_l_) >> 11);
+            g4_ -= (int32_t)43441 * x0_h_;
+            g5_ -= (int32_t)36789 * x1_h_;
+            g6_ += efo->xi[1];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d1_ = acc_ >> 6;
+#endif
+        }
+        {
+#if RFSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = (int64_t)efo->xi[2] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)44483 * x2_) >> 16;
+            acc_ += ((int64_t)57691 * x3_) >> 13;
+            d2_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g3_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)44483 * x2_h_ + (int32_t)((44483u * (uint32_t)x2_l_) >> 16);
+            p_ += (int32_t)((57691u * (uint32_t)x3_l_) >> 13);
+            g3_ += (int32_t)57691 * x3_h_;
+            g6_ += efo->xi[2];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g3_ >> 29) * INT64_C(4294967296) + (int64_t)((uint32_t)g3_ << 3) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d2_ = acc_ >> 6;
+#endif
+        }
+        {
+#if RFSEA_Q_WIDE_MULTIPLY
+            int64_t acc_ = (int64_t)efo->xi[3] * INT64_C(64) + INT64_C(32);
+            acc_ -= ((int64_t)43441 * x2_) >> 12;
+            acc_ -= ((int64_t)36789 * x3_) >> 11;
+            d3_ = acc_ >> 6;
+#else
+            int32_t p_ = 0, g4_ = 0, g5_ = 0, g6_ = 0;
+            int64_t acc_;
+            p_ -= (int32_t)((43441u * (uint32_t)x2_l_) >> 12);
+            p_ -= (int32_t)((36789u * (uint32_t)x3_l_) >> 11);
+            g4_ -= (int32_t)43441 * x2_h_;
+            g5_ -= (int32_t)36789 * x3_h_;
+            g6_ += efo->xi[3];
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            d3_ = acc_ >> 6;
+#endif
+        }
+    }
+    efo->xi[0] = rfsea_q_sat_(d0_, INT32_C(1073741823), &efo->status, RFSEA_Q_STATUS_STATE);
+    efo->xi[1] = rfsea_q_sat_(d1_, INT32_C(971942321), &efo->status, RFSEA_Q_STATUS_STATE);
+    efo->xi[2] = rfsea_q_sat_(d2_, INT32_C(1073741823), &efo->status, RFSEA_Q_STATUS_STATE);
+    efo->xi[3] = rfsea_q_sat_(d3_, INT32_C(971942321), &efo->status, RFSEA_Q_STATUS_STATE);
+    efo->estimate = rfsea_q_sat_(est_, RFSEA_Q_EST_MAX, &efo->status, RFSEA_Q_STATUS_STATE);
+    return efo->estimate;
 }
 
 #ifdef __cplusplus

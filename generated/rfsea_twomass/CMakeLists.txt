@@ -2,7 +2,7 @@
 # Do not edit: change the topology file and run `rfsea-gen generate rfsea_twomass.toml`.
 #
 # Reaction-force-sensing SEA, two-mass model: massless housing on the spring
-# Topology file rfsea_twomass.toml, sha256 6aca33ba16b49692b87f2c9a2baf4111e2c5e8687954d3a33017a070a8117b24
+# Topology file rfsea_twomass.toml, sha256 7e38efeab32c9c9051675510fea6a438d3b98d4aa3a7fb6654d65641eb589591
 #
 # Use, from the firmware's CMakeLists.txt:
 #   add_subdirectory(path/to/generated/rfsea_twomass)

@@ -2,7 +2,7 @@
  * Do not edit: change the topology file and run `rfsea-gen generate rfsea_twomass.toml`.
  *
  * Reaction-force-sensing SEA, two-mass model: massless housing on the spring
- * Topology file rfsea_twomass.toml, sha256 6aca33ba16b49692b87f2c9a2baf4111e2c5e8687954d3a33017a070a8117b24
+ * Topology file rfsea_twomass.toml, sha256 7e38efeab32c9c9051675510fea6a438d3b98d4aa3a7fb6654d65641eb589591
  * Sample time 0.001 s (1000.0 Hz).
  *
  * Force and impedance control (Park, Paine & Oh 2017, Section IV, Fig. 12):
@@ -54,9 +54,26 @@
  *
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++, in double and float.
+ *
+ * Portability: C99 and C++ (RFSEA_TWOMASS_INLINE is static inline), and C90
+ * compilers such as Keil ARMCC 5 (RFSEA_TWOMASS_INLINE falls back to static
+ * __inline; define it before the first include to choose another). The status
+ * word is uint_least8_t (<stdint.h>), the flags u-suffixed constants that fit it.
+ *
+ * MISRA C:2012 (cppcheck's misra addon, this header alone, float and double):
+ * no mandatory and no required finding; advisory ones remain (12.1 operator
+ * precedence, 15.5 several returns, 2.5 unused macros, 20.10 the ## of
+ * RFSEA_TWOMASS_LIT).
+ * MISRA C:2012 deviations:
+ *   Rule 5.6 (required): the typedef rfsea_twomass_real is written in both
+ *     rfsea_twomass_observer.h and rfsea_twomass_control.h under one guard, so that
+ *     either header stands alone; a project that includes them in different
+ *     translation units sees two identical definitions of one type.
  */
 #ifndef RFSEA_TWOMASS_CONTROL_H
 #define RFSEA_TWOMASS_CONTROL_H
+
+#include <stdint.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -72,6 +89,16 @@ extern "C" {
 #endif
 #ifndef RFSEA_TWOMASS_REAL
 #define RFSEA_TWOMASS_REAL double
+#endif
+/* The storage class of every function: define it before the include to
+   override it. A C90 compiler (Keil ARMCC 5 and the like) has no inline, but
+   __inline. */
+#ifndef RFSEA_TWOMASS_INLINE
+#if defined(__cplusplus) || (defined(__STDC_VERSION__) && __STDC_VERSION__ >= 199901L)
+#define RFSEA_TWOMASS_INLINE static inline
+#else
+#define RFSEA_TWOMASS_INLINE static __inline
+#endif
 #endif
 typedef RFSEA_TWOMASS_REAL rfsea_twomass_real;
 
@@ -115,18 +142,19 @@ typedef RFSEA_TWOMASS_REAL rfsea_twomass_real;
 typedef struct {
     rfsea_twomass_real zi[2];   /* filtered differentiator */
     rfsea_twomass_real zc[7];   /* inner force loop (C_ff, C_fb, disturbance observer) */
-    rfsea_twomass_real M_g, B_g, K_g;
+    rfsea_twomass_real M_g;
+    rfsea_twomass_real B_g;
+    rfsea_twomass_real K_g;
     rfsea_twomass_real tau;     /* last command */
     unsigned int mode;
-    unsigned int status;
+    uint_least8_t status;
 } rfsea_twomass_ctl_t;
 
 /* mode: RFSEA_TWOMASS_CTL_OPEN, _ZERO_FORCE or _IMPEDANCE; the gains are used in IMPEDANCE
  * mode only. An unknown mode falls back to OPEN and sets RFSEA_TWOMASS_CTL_STATUS_MODE. */
-static inline void rfsea_twomass_ctl_init(rfsea_twomass_ctl_t *ctl, unsigned int mode, rfsea_twomass_real M_g,
+RFSEA_TWOMASS_INLINE void rfsea_twomass_ctl_init(rfsea_twomass_ctl_t *ctl, unsigned int mode, rfsea_twomass_real M_g,
                                  rfsea_twomass_real B_g, rfsea_twomass_real K_g)
 {
-    const int impedance_ = mode == RFSEA_TWOMASS_CTL_IMPEDANCE;
     ctl->zi[0] = RFSEA_TWOMASS_LIT(0.0, 0.0);
     ctl->zi[1] = RFSEA_TWOMASS_LIT(0.0, 0.0);
     ctl->zc[0] = RFSEA_TWOMASS_LIT(0.0, 0.0);
@@ -136,9 +164,9 @@ static inline void rfsea_twomass_ctl_init(rfsea_twomass_ctl_t *ctl, unsigned int
     ctl->zc[4] = RFSEA_TWOMASS_LIT(0.0, 0.0);
     ctl->zc[5] = RFSEA_TWOMASS_LIT(0.0, 0.0);
     ctl->zc[6] = RFSEA_TWOMASS_LIT(0.0, 0.0);
-    ctl->M_g = impedance_ ? M_g : RFSEA_TWOMASS_LIT(0.0, 0.0);
-    ctl->B_g = impedance_ ? B_g : RFSEA_TWOMASS_LIT(0.0, 0.0);
-    ctl->K_g = impedance_ ? K_g : RFSEA_TWOMASS_LIT(0.0, 0.0);
+    ctl->M_g = (mode == RFSEA_TWOMASS_CTL_IMPEDANCE) ? M_g : RFSEA_TWOMASS_LIT(0.0, 0.0);
+    ctl->B_g = (mode == RFSEA_TWOMASS_CTL_IMPEDANCE) ? B_g : RFSEA_TWOMASS_LIT(0.0, 0.0);
+    ctl->K_g = (mode == RFSEA_TWOMASS_CTL_IMPEDANCE) ? K_g : RFSEA_TWOMASS_LIT(0.0, 0.0);
     ctl->tau = RFSEA_TWOMASS_LIT(0.0, 0.0);
     ctl->status = 0u;
     ctl->mode = mode;
@@ -152,7 +180,7 @@ static inline void rfsea_twomass_ctl_init(rfsea_twomass_ctl_t *ctl, unsigned int
  * kept): the differentiator at the load position, the force loop at its rest
  * with the measured force as reference. Samples that are not finite or beyond
  * their limits change nothing but the status. */
-static inline void rfsea_twomass_ctl_rest_from(rfsea_twomass_ctl_t *ctl, rfsea_twomass_real theta_m, rfsea_twomass_real x_s)
+RFSEA_TWOMASS_INLINE void rfsea_twomass_ctl_rest_from(rfsea_twomass_ctl_t *ctl, rfsea_twomass_real theta_m, rfsea_twomass_real x_s)
 {
     if (!(theta_m <= RFSEA_TWOMASS_LIMIT_THETA_M && theta_m >= -RFSEA_TWOMASS_LIMIT_THETA_M && x_s <= RFSEA_TWOMASS_LIMIT_X_S && x_s >= -RFSEA_TWOMASS_LIMIT_X_S)) {
         ctl->status |= (RFSEA_TWOMASS_FINITE(theta_m) && RFSEA_TWOMASS_FINITE(x_s)) ? RFSEA_TWOMASS_CTL_STATUS_RANGE : RFSEA_TWOMASS_CTL_STATUS_INVALID;
@@ -175,7 +203,7 @@ static inline void rfsea_twomass_ctl_rest_from(rfsea_twomass_ctl_t *ctl, rfsea_t
 
 /* One sample: ref (torque in OPEN mode, spring-force reference offset otherwise)
  * and the samples y[k]; returns the command tau_m[k] [N*m]. */
-static inline rfsea_twomass_real rfsea_twomass_ctl_step(rfsea_twomass_ctl_t *ctl, rfsea_twomass_real ref, rfsea_twomass_real theta_m, rfsea_twomass_real x_s)
+RFSEA_TWOMASS_INLINE rfsea_twomass_real rfsea_twomass_ctl_step(rfsea_twomass_ctl_t *ctl, rfsea_twomass_real ref, rfsea_twomass_real theta_m, rfsea_twomass_real x_s)
 {
     if (!(RFSEA_TWOMASS_FINITE(ref) && theta_m <= RFSEA_TWOMASS_LIMIT_THETA_M && theta_m >= -RFSEA_TWOMASS_LIMIT_THETA_M && x_s <= RFSEA_TWOMASS_LIMIT_X_S && x_s >= -RFSEA_TWOMASS_LIMIT_X_S)) {
         ctl->status |= (RFSEA_TWOMASS_FINITE(ref) && RFSEA_TWOMASS_FINITE(theta_m) && RFSEA_TWOMASS_FINITE(x_s)) ? RFSEA_TWOMASS_CTL_STATUS_RANGE : RFSEA_TWOMASS_CTL_STATUS_INVALID;

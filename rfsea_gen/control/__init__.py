@@ -6,11 +6,19 @@ observer designs, for any topology; nothing names a particular actuator.
 Modules
     :mod:`~rfsea_gen.control.design` the nominal model, the tuning rules and
     the discretised controller; :mod:`~rfsea_gen.control.modes` the control
-    modes and the paper's impedances; :mod:`~rfsea_gen.control.controller`
+    modes; :mod:`~rfsea_gen.control.defaults` the impedance targets scaled
+    from the plant when the file gives none; :mod:`~rfsea_gen.control.controller`
     the discrete controller of one mode; :mod:`~rfsea_gen.control.stability`
     the closed-loop check. The force profiles are in
-    :mod:`rfsea_gen.profiles`, the closed-loop simulation of the XY stage in
+    :mod:`rfsea_gen.profiles`, the closed-loop simulation of the file's
+    application (the ``[control.stage]`` table: the RFSEA's XY stage) in
     :mod:`rfsea_gen.stage`.
+
+Settings
+    The topology file's ``[control]`` table
+    (:class:`~rfsea_gen.topology.ControlSpec`): impedance targets in the
+    estimated input's units, the loop bandwidth, the stage. ``open`` mode
+    needs none of it, nor a controller design (:class:`Signals`).
 
 Inputs
     The controller drives the FIRST known input of the model (the command
@@ -39,15 +47,22 @@ Signals (names of the paper; for the RFSEA in brackets)
 """
 
 from .controller import Controller, StateSpaceBlock, controller_matrices
-from .design import (DIFFERENTIATOR_LADDER, ControllerDesign, ControllerGains, NominalModel,
-                     design_controller, load_dynamics, nominal_model)
-from .modes import IMPEDANCE_LIMIT, IMPEDANCES, MODES, Mode, mode
+from .defaults import DAMPING_RATIO, MASS_FACTOR, STIFFNESS_FRACTIONS, locked_stiffness, \
+    scaled_impedances
+from .design import (DIFFERENTIATOR_LADDER, ControllerDesign, ControllerGains, ControlUnits,
+                     NominalModel, Signals, control_signals, design_controller, load_dynamics,
+                     nominal_model)
+from .labels import header_text
+from .modes import BASE_MODES, IMPEDANCE_LIMIT, Mode, mode, mode_names
 from .stability import STABILITY_MARGIN, check_stability, closed_loop
 
 __all__ = [
-    "IMPEDANCES", "MODES", "IMPEDANCE_LIMIT", "Mode", "mode",
-    "NominalModel", "ControllerGains", "ControllerDesign", "DIFFERENTIATOR_LADDER",
-    "design_controller", "nominal_model", "load_dynamics",
+    "BASE_MODES", "IMPEDANCE_LIMIT", "Mode", "mode", "mode_names",
+    "NominalModel", "ControllerGains", "ControlUnits", "Signals", "ControllerDesign",
+    "DIFFERENTIATOR_LADDER", "control_signals", "design_controller", "nominal_model",
+    "load_dynamics",
+    "STIFFNESS_FRACTIONS", "MASS_FACTOR", "DAMPING_RATIO", "locked_stiffness",
+    "scaled_impedances", "header_text",
     "StateSpaceBlock", "controller_matrices", "Controller",
     "STABILITY_MARGIN", "closed_loop", "check_stability",
 ]

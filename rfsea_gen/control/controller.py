@@ -4,7 +4,7 @@ The impedance filter (state ``zi``) and the inner force loop (state ``zc``)
 of a :class:`~rfsea_gen.control.design.ControllerDesign` are joined with the
 mode's gains into one system ``[ref, y] -> tau`` with state ``[zi; zc]``:
 ``F_s^r = ref + g (Ci zi + Di x_l)``, ``x_l = c_load y``, fed to the loop. In
-``open`` mode the reference is the torque and the states stay at rest.
+``open`` mode the reference is the command and there is no state.
 """
 
 from __future__ import annotations
@@ -14,10 +14,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..errors import ControlError
 from .modes import Mode
 
 if TYPE_CHECKING:
-    from .design import ControllerDesign
+    from .design import ControllerDesign, Signals
 
 __all__ = ["StateSpaceBlock", "controller_matrices", "Controller"]
 
@@ -38,18 +39,25 @@ class StateSpaceBlock:
         return iter((self.A, self.B, self.C, self.D))
 
 
-def controller_matrices(ctl: ControllerDesign, m: Mode) -> StateSpaceBlock:
-    """Discrete controller ``[ref, y] -> tau`` for one mode, state ``[zi; zc]``."""
+def controller_matrices(ctl: Signals, m: Mode) -> StateSpaceBlock:
+    """Discrete controller ``[ref, y] -> tau`` for one mode, state ``[zi; zc]``.
+
+    In ``open`` mode the command is the reference and there is no state, so
+    ``ctl`` may be plain :class:`~rfsea_gen.control.design.Signals` (no design);
+    a closed mode needs a :class:`~rfsea_gen.control.design.ControllerDesign`.
+    """
     n_y = len(ctl.c_load)
-    imp, loop = ctl.impedance, ctl.loop
+    if not m.closed:  # the command is the reference: no controller at all
+        D = np.zeros((1, 1 + n_y))
+        D[0, 0] = 1.0
+        return StateSpaceBlock(np.zeros((0, 0)), np.zeros((0, 1 + n_y)), np.zeros((1, 0)), D)
+    imp, loop = getattr(ctl, "impedance", None), getattr(ctl, "loop", None)
+    if imp is None or loop is None:
+        raise ControlError(ctl.path, "control", f"control mode {m.name} needs a controller "
+                           "design; only open mode runs without one")
     ni, nc = imp.A.shape[0], loop.A.shape[0]
     A = np.zeros((ni + nc, ni + nc))
     B = np.zeros((ni + nc, 1 + n_y))
-    if not m.closed:  # the torque is the reference, the states stay at rest
-        C = np.zeros((1, ni + nc))
-        D = np.zeros((1, 1 + n_y))
-        D[0, 0] = 1.0
-        return StateSpaceBlock(A, B, C, D)
     g = m.gains[None]
     # F_r = ref + g (Ci zi + Di x_l), x_l = c_load y
     Fr_z = np.hstack([g @ imp.C, np.zeros((1, nc))])
@@ -76,7 +84,7 @@ class Controller:
     ``open`` mode and the spring-force reference offset ``F_ref`` otherwise.
     """
 
-    def __init__(self, ctl: ControllerDesign, m: Mode):
+    def __init__(self, ctl: "ControllerDesign | Signals", m: Mode):
         self.mode = m
         self.A, self.B, self.C, self.D = controller_matrices(ctl, m)
         self.reset()

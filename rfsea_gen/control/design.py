@@ -21,7 +21,8 @@ Inner spring-force loop (Fig. 12)
       error. Tuning rule: pole placement on ``P_n``. With the PD the nominal
       closed loop has the characteristic polynomial
       ``s^2 + (2 zeta_n w_n + k_d w_n^2) s + (1 + k_p) w_n^2``; it is made
-      ``s^2 + 2 zeta_c w_c s + w_c^2`` with ``w_c = 2 w_n`` (twice the free-load
+      ``s^2 + 2 zeta_c w_c s + w_c^2`` with ``w_c = bandwidth * w_n`` (the
+      ``[control]`` table's ``bandwidth``, default 2: twice the free-load
       resonance, so the loop damps it) and ``zeta_c = 0.7``:
       ``k_p = (w_c/w_n)^2 - 1``, ``k_d = 2 (zeta_c w_c - zeta_n w_n)/w_n^2``;
       the derivative filter is ten times faster, ``tau_d = 1/(10 w_c)``;
@@ -42,8 +43,9 @@ Outer loop: impedance (38)
     filtered differentiator ``D(s) = w_d^2/(s + w_d)^2`` (states: filtered x_l
     and its derivative; the second derivative from the filter equation),
     discretised by Tustin. Tuning rule for w_d: the fastest of
-    ``DIFFERENTIATOR_LADDER * w_c`` (0.75, 0.5, 0.35, 0.25) for which the
-    paper's three impedances give a stable closed loop on the model (the
+    ``DIFFERENTIATOR_LADDER * w_c`` (0.75, 0.5, 0.35, 0.25) for which every
+    impedance target (the file's ``[control.impedance.*]``, or the defaults
+    scaled from the plant) gives a stable closed loop on the model (the
     acceleration term ``M_g x_l''`` is positive feedback that a fast loop
     with lag destabilises; 0.75 w_c = 16.2 Hz for the RFSEA). The gains stay
     run-time parameters, so one generated controller serves every mode.
@@ -61,7 +63,7 @@ Outer loop: impedance (38)
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -69,12 +71,16 @@ from ..errors import ControlError
 from ..model import Model
 from ..observers import Designs, tustin
 from ..plant import plant_io
+from ..topology import DEFAULT_BANDWIDTH, ControlSpec, ImpedanceTarget, StageSpec
+from ..units import UnitError, format_dim, parse_unit
 from .controller import StateSpaceBlock
-from .modes import IMPEDANCES, mode
+from .defaults import locked_stiffness, scaled_impedances
+from .modes import Mode, mode, mode_names
 from .stability import check_stability
 
-__all__ = ["NominalModel", "ControllerGains", "ControllerDesign", "DIFFERENTIATOR_LADDER",
-           "design_controller", "nominal_model", "load_dynamics"]
+__all__ = ["NominalModel", "ControllerGains", "ControlUnits", "Signals", "ControllerDesign",
+           "DIFFERENTIATOR_LADDER", "control_signals", "design_controller", "nominal_model",
+           "load_dynamics"]
 
 #: Differentiator cutoffs tried, fastest first, as fractions of w_c.
 DIFFERENTIATOR_LADDER = (0.75, 0.5, 0.35, 0.25)
@@ -108,31 +114,83 @@ class ControllerGains:
 
 
 @dataclass(frozen=True)
-class ControllerDesign:
-    """The discretised controller of one model.
+class ControlUnits:
+    """The units of the controller's signals and targets, as the topology writes
+    them: the estimated input (``force``), the load coordinate (``load``), the
+    command, and the impedance targets' mass (or inertia), damping and stiffness."""
 
-    ``impedance``: the filtered differentiator, ``x_l -> [x_l, x_l', x_l'']``
-    (state ``zi``). ``loop``: the inner force loop, ``[F_s^r, y] -> tau``
-    (state ``zc``). ``c_load @ y`` is ``x_l`` (the coordinate named ``load``);
-    ``c_force @ y`` is ``F_s``. ``load_mass`` and ``load_damping`` are
-    ``M_load`` and ``B_load`` (:func:`load_dynamics`). ``command`` names the
-    known input the controller drives, ``force`` the estimated input whose
-    static estimate it controls; ``path`` is the topology file, for messages.
+    force: str = ""
+    load: str = ""
+    command: str = ""
+    mass: str = ""
+    damping: str = ""
+    stiffness: str = ""
+
+
+@dataclass(frozen=True)
+class Signals:
+    """How a controller meets the model, without any controller design.
+
+    ``c_load @ y`` is ``x_l`` (the coordinate named ``load``); ``c_force @ y``
+    is ``F_s``. ``load_mass`` and ``load_damping`` are ``M_load`` and
+    ``B_load`` (:func:`load_dynamics`). ``command`` names the known input the
+    controller drives, ``force`` the estimated input whose static estimate it
+    controls; ``path`` is the topology file, for messages. ``units`` are
+    their units; ``stage`` the file's closed-loop application (None: one
+    axis); ``impedances`` the impedance targets (``scaled`` when they are the
+    defaults of :mod:`rfsea_gen.control.defaults`), ``source`` who chose
+    them. Enough for ``open`` mode, which needs no controller design.
     """
 
     sample_time: float
     load: str
-    nominal: NominalModel
-    gains: ControllerGains
     c_load: np.ndarray
     c_force: np.ndarray
-    impedance: StateSpaceBlock
-    loop: StateSpaceBlock
     load_mass: float
     load_damping: float
-    command: str = "tau"
-    force: str = "F_ext"
+    command: str = ""
+    force: str = ""
     path: str = ""
+    units: ControlUnits = ControlUnits()
+    stage: StageSpec | None = None
+    impedances: tuple[ImpedanceTarget, ...] = ()
+    scaled: bool = False
+    source: str = ""
+
+    @property
+    def impedance_gains(self) -> dict[str, tuple[float, float, float]]:
+        """Each impedance target's ``(M_g, B_g, K_g)``, by mode name (without the
+        ``impedance-`` prefix)."""
+        return {t.name: (t.mass, t.damping, t.stiffness) for t in self.impedances}
+
+    @property
+    def modes(self) -> tuple[str, ...]:
+        """Every mode this controller has."""
+        return mode_names(self.impedance_gains)
+
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """The axes of the closed-loop application (one, ``x``, without a stage)."""
+        return self.stage.axes if self.stage is not None else ("x",)
+
+    def mode(self, name: str, impedance=None) -> Mode:
+        """The mode ``name`` of this controller (:func:`~rfsea_gen.control.modes.mode`)."""
+        return mode(name, impedance, self.path, self.impedance_gains)
+
+
+@dataclass(frozen=True)
+class ControllerDesign(Signals):
+    """The discretised controller of one model (and its :class:`Signals`).
+
+    ``impedance``: the filtered differentiator, ``x_l -> [x_l, x_l', x_l'']``
+    (state ``zi``). ``loop``: the inner force loop, ``[F_s^r, y] -> tau``
+    (state ``zc``). ``nominal`` and ``gains``: the nominal model and the tuned values.
+    """
+
+    nominal: NominalModel | None = None
+    gains: ControllerGains | None = None
+    impedance: StateSpaceBlock | None = None
+    loop: StateSpaceBlock | None = None
 
 
 def _load_row(model: Model):
@@ -257,40 +315,101 @@ def _inner_loop(Pn: NominalModel, c_force, n_y, gains: ControllerGains) -> State
     return StateSpaceBlock(A, B, Cu, Du)
 
 
-def design_controller(model: Model, designs: Designs) -> ControllerDesign:
+def _units(model: Model, load: str, spec: ControlSpec | None) -> ControlUnits:
+    """The units of the signals; the targets' as the file writes them, or derived
+    from the estimated input's and the load coordinate's (kg*m^2 for N*m on rad)."""
+    force, command = model.units.get(model.estimated[0], ""), model.units.get(model.inputs[0], "")
+    load_unit = model.units.get(load, "")
+    if spec is not None and spec.impedances:
+        return ControlUnits(force, load_unit, command, *spec.impedances[0].units)
+    per = f"({load_unit})" if any(c in load_unit for c in "*/") else load_unit
+    try:
+        mass = format_dim(parse_unit(force) / parse_unit(load_unit) * parse_unit("s") ** 2)
+    except UnitError:
+        mass = f"{force}*s^2/{per}"
+    return ControlUnits(force, load_unit, command, mass, f"{force}*s/{per}", f"{force}/{per}")
+
+
+def control_signals(model: Model, designs: Designs, spec: ControlSpec | None = None) -> Signals:
+    """How a controller meets ``model``: enough to run ``open`` mode, no design.
+
+    ``spec`` is the topology's ``[control]`` section (None: scaled default
+    targets, no stage). Raises a :class:`ControlError` at key ``inputs`` when
+    the topology has no known input to actuate.
+    """
+    if not model.inputs:
+        raise ControlError(model.path, "inputs", "the controller needs a known input (an "
+                           f"actuator); topology {model.name} has none")
+    load, c_load = _load_row(model)
+    M_load, B_load = load_dynamics(model, designs)
+    return Signals(sample_time=designs.kalman.sample_time, load=load, c_load=c_load,
+                   c_force=designs.efo.static_row, load_mass=M_load, load_damping=B_load,
+                   command=model.inputs[0], force=model.estimated[0], path=model.path,
+                   units=_units(model, load, spec), stage=spec.stage if spec else None,
+                   impedances=spec.impedances if spec else (),
+                   source=spec.source if spec else "")
+
+
+def _targets(model: Model, signals: Signals, Pn: NominalModel) -> Signals:
+    """The signals with their impedance targets: the file's, or scaled defaults."""
+    if signals.impedances:
+        return signals
+    u = signals.units
+    stiffness = locked_stiffness(model, signals.command, signals.force)
+    return replace(signals, impedances=scaled_impedances(signals.load_mass, stiffness, Pn.wn,
+                                                         (u.mass, u.damping, u.stiffness)),
+                   scaled=True)
+
+
+def design_controller(model: Model, designs: Designs,
+                      spec: ControlSpec | None = None) -> ControllerDesign:
     """Design the force and impedance controller at the observer sample time.
+
+    ``spec`` is the topology's ``[control]`` section: its impedance targets,
+    the loop bandwidth (``bandwidth`` times the free-load resonance) and the
+    stage; without it (or without targets) the targets are scaled from the
+    plant (:mod:`rfsea_gen.control.defaults`), never taken from the paper.
 
     Raises
     ------
     ControlError
         At ``model.path``: key ``inputs`` when the topology has no known input
-        to actuate, key ``control`` when no differentiator cutoff keeps the
-        paper's impedances stable.
+        to actuate; ``control.impedance.<name>`` when no differentiator
+        cutoff keeps the file's target ``<name>`` stable, ``control`` when
+        none keeps the scaled defaults stable.
     """
-    if not model.inputs:
-        raise ControlError(model.path, "inputs", "the controller needs a known input (an "
-                           f"actuator); topology {model.name} has none")
-    T = designs.kalman.sample_time
+    signals = control_signals(model, designs, spec)
+    T = signals.sample_time
     Pn = nominal_model(model, designs)
-    wc, zc = 2 * Pn.wn, 0.7
+    signals = _targets(model, signals, Pn)
+    bandwidth = spec.bandwidth if spec is not None else DEFAULT_BANDWIDTH
+    wc, zc = bandwidth * Pn.wn, 0.7
     gains = ControllerGains(kp=(wc / Pn.wn) ** 2 - 1, kd=2 * (zc * wc - Pn.zeta * Pn.wn) / Pn.wn**2,
                             tau_d=1 / (10 * wc), wc=wc, zeta_c=zc, wf=wc, wq=wc, wd=0.0)
-    load, c_load = _load_row(model)
-    c_force = designs.efo.static_row
-    loop = StateSpaceBlock(*tustin(*_inner_loop(Pn, c_force, len(model.outputs), gains), T))
-    M_load, B_load = load_dynamics(model, designs)
+    loop = StateSpaceBlock(*tustin(*_inner_loop(Pn, signals.c_force, len(model.outputs), gains),
+                                   T))
+    failed = None
     for factor in DIFFERENTIATOR_LADDER:
         gains = replace(gains, wd=factor * wc)
-        ctl = ControllerDesign(
-            sample_time=T, load=load, nominal=Pn, gains=gains, c_load=c_load, c_force=c_force,
-            impedance=StateSpaceBlock(*tustin(*_differentiator(gains.wd), T)), loop=loop,
-            load_mass=M_load, load_damping=B_load, command=model.inputs[0],
-            force=model.estimated[0], path=model.path)
+        ctl = ControllerDesign(**{f.name: getattr(signals, f.name) for f in fields(Signals)},
+                               nominal=Pn, gains=gains, loop=loop,
+                               impedance=StateSpaceBlock(*tustin(*_differentiator(gains.wd), T)))
+        failed = _unstable_target(ctl, model, designs)
+        if failed is None:
+            return ctl
+    if signals.scaled:
+        raise ControlError(model.path, "control", "no differentiator cutoff keeps the default "
+                           f"impedances (scaled from the plant) stable on {model.name}")
+    raise ControlError(model.path, f"control.impedance.{failed}", f"impedance-{failed}: no "
+                       f"differentiator cutoff keeps it stable on {model.name}; choose a "
+                       "stiffer-damped or heavier impedance")
+
+
+def _unstable_target(ctl: ControllerDesign, model: Model, designs: Designs) -> str | None:
+    """The name of the first impedance target whose closed loop is unstable, or None."""
+    for name in ctl.impedance_gains:
         try:
-            for k in IMPEDANCES:
-                check_stability(ctl, model, designs, mode(f"impedance-{k}"))
+            check_stability(ctl, model, designs, ctl.mode(f"impedance-{name}"))
         except ControlError:
-            continue
-        return ctl
-    raise ControlError(model.path, "control", f"no differentiator cutoff keeps the paper's "
-                       f"impedances stable on {model.name}")
+            return name
+    return None

@@ -1,36 +1,38 @@
-"""The control modes of the stage.
+"""The control modes of a controller.
 
-``open`` (torque set directly: the reference argument is the torque),
-``zero-force`` (``F_s^r = F_ref``, normally 0) and ``impedance-low|middle|high``
-with the paper's (M_g, B_g, K_g), or a custom impedance (finite gains, at most
-``IMPEDANCE_LIMIT`` = 1e9 in magnitude). The gains are run-time parameters of
-one controller (see :mod:`rfsea_gen.control.design`).
+``open`` (the command set directly: the reference argument is the command),
+``zero-force`` (``F_s^r = F_ref``, normally 0) and one ``impedance-<name>``
+per impedance target of the controller (the topology file's
+``[control.impedance.<name>]`` tables, or the defaults scaled from the plant,
+:mod:`rfsea_gen.control.defaults`), each of which may be given custom gains
+(finite, at most ``IMPEDANCE_LIMIT`` = 1e9 in magnitude). The gains are
+run-time parameters of one controller (see :mod:`rfsea_gen.control.design`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ControlError
+from ..topology import IMPEDANCE_TARGET_LIMIT
 
-__all__ = ["IMPEDANCES", "MODES", "IMPEDANCE_LIMIT", "Mode", "mode"]
+__all__ = ["BASE_MODES", "IMPEDANCE_LIMIT", "Mode", "mode", "mode_names"]
 
-#: The paper's impedances (M_g [kg], B_g [N s/m], K_g [N/m]).
-IMPEDANCES = {"low": (100.0, 700.0, 2000.0), "middle": (100.0, 1000.0, 8000.0),
-              "high": (100.0, 3000.0, 100000.0)}
-MODES = ("open", "zero-force") + tuple(f"impedance-{k}" for k in IMPEDANCES)
+#: The modes every controller has, whatever its impedance targets.
+BASE_MODES = ("open", "zero-force")
 
 #: Largest magnitude of a custom impedance gain (M_g, B_g, K_g in SI units):
 #: beyond it the closed-loop matrices lose all precision.
-IMPEDANCE_LIMIT = 1e9
+IMPEDANCE_LIMIT = IMPEDANCE_TARGET_LIMIT
 
 
 @dataclass(frozen=True)
 class Mode:
     """A control mode: ``open`` or a force mode with impedance gains; ``custom``
-    when the gains are the user's, not the paper's."""
+    when the gains are the user's, not the controller's targets."""
 
     name: str
     closed: bool
@@ -51,34 +53,48 @@ class Mode:
         return "control.impedance" if self.custom else "control.mode"
 
 
-def mode(name: str, impedance=None, path: str = "") -> Mode:
-    """A named mode; ``impedance=(M_g, B_g, K_g)`` overrides the paper's values.
+def mode_names(impedances: Mapping[str, tuple] = ()) -> tuple[str, ...]:
+    """Every mode of a controller with these impedance targets (name -> gains)."""
+    return BASE_MODES + tuple(f"impedance-{k}" for k in impedances)
+
+
+def mode(name: str, impedance=None, path: str = "",
+         impedances: Mapping[str, tuple] | None = None) -> Mode:
+    """A named mode of a controller whose impedance targets are ``impedances``
+    (name -> ``(M_g, B_g, K_g)``; :attr:`ControllerDesign.impedance_gains`);
+    ``impedance=(M_g, B_g, K_g)`` overrides the target's gains.
 
     ``path`` is the topology file the mode is for; a :class:`ControlError`
     names it with the key ``control.mode`` (an unknown name) or
     ``control.impedance`` (a bad impedance).
     """
-    if name not in MODES:
+    impedances = dict(impedances or {})
+    if name not in mode_names(impedances):
         raise ControlError(path, "control.mode", f"unknown control mode {name!r} (one of "
-                           f"{', '.join(MODES)})")
+                           f"{', '.join(mode_names(impedances))})")
     if name == "open":
         return Mode("open", False)
     if impedance is not None:
-        try:
-            values = [float(v) for v in impedance]
-        except (TypeError, ValueError):
-            values = []
-        if len(values) != 3:
-            raise ControlError(path, "control.impedance", f"control mode {name}: the impedance "
-                               "must be three numbers M_g,B_g,K_g")
-        for key, v in zip(("M_g", "B_g", "K_g"), values):
-            if not (np.isfinite(v) and abs(v) <= IMPEDANCE_LIMIT):
-                raise ControlError(path, "control.impedance", f"control mode {name}: "
-                                   f"{key}={v:g} is out of range (finite, at most "
-                                   f"{IMPEDANCE_LIMIT:g} in magnitude)")
-        M_g, B_g, K_g = values
+        M_g, B_g, K_g = _custom(name, impedance, path)
         return Mode(f"{name} (M_g={M_g:g}, B_g={B_g:g}, K_g={K_g:g})", True, M_g, B_g, K_g,
                     custom=True)
     if name == "zero-force":
         return Mode(name, True)
-    return Mode(name, True, *IMPEDANCES[name.split("-", 1)[1]])
+    return Mode(name, True, *impedances[name.split("-", 1)[1]])
+
+
+def _custom(name, impedance, path):
+    """Three finite gains within :data:`IMPEDANCE_LIMIT`, or a ControlError."""
+    try:
+        values = [float(v) for v in impedance]
+    except (TypeError, ValueError):
+        values = []
+    if len(values) != 3:
+        raise ControlError(path, "control.impedance", f"control mode {name}: the impedance "
+                           "must be three numbers M_g,B_g,K_g")
+    for key, v in zip(("M_g", "B_g", "K_g"), values):
+        if not (np.isfinite(v) and abs(v) <= IMPEDANCE_LIMIT):
+            raise ControlError(path, "control.impedance", f"control mode {name}: "
+                               f"{key}={v:g} is out of range (finite, at most "
+                               f"{IMPEDANCE_LIMIT:g} in magnitude)")
+    return values

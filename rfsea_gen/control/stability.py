@@ -1,7 +1,7 @@
 """Stability of the sampled closed loop: plant (zero-order hold) and controller.
 
-Every mode is checked before it is simulated; the design itself checks the
-paper's impedances (see :mod:`rfsea_gen.control.design`).
+Every mode is checked before it is simulated; the design itself checks its
+impedance targets (see :mod:`rfsea_gen.control.design`).
 """
 
 from __future__ import annotations

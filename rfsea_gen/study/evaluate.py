@@ -149,7 +149,7 @@ def _design(study: Study, derivation, choice: dict):
     controller = None
     if study.scenario.kind == "profile":
         from ..control import design_controller
-        controller = design_controller(model, designs)
+        controller = design_controller(model, designs, top.control)
     return designs, controller
 
 
@@ -233,12 +233,12 @@ def _run(study: Study, designs, controller, plants: dict) -> dict:
             pass   # one bad plant spoils the batch: run them one by one
         return {k: _one(lambda p=p: simulate_batch(designs, [p], case)[0])
                 for k, p in plants.items()}
-    from ..control import check_stability, mode
+    from ..control import check_stability
     from ..profiles import profile
     from ..stage import Excitation, simulate_axis
 
-    m = mode(sc.mode, path=designs.model.path)
-    drive = Excitation.of(profile(sc.name, controller), "x")
+    m = controller.mode(sc.mode)
+    drive = Excitation.of(profile(sc.name, controller))   # the application's first axis
 
     def closed_loop(plant):
         check_stability(controller, plant, designs, m)

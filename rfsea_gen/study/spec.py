@@ -36,8 +36,9 @@ Paths are relative to the study file. Scenarios:
     An open-loop case of :data:`rfsea_gen.simulate.CASES`.
 ``profile = NAME`` (or ``FILE.csv``), ``mode = MODE``
     The closed-loop axis of :mod:`rfsea_gen.stage` under a control mode of
-    :data:`rfsea_gen.control.MODES` (default ``open``), with the controller
-    designed on each observers' model.
+    :data:`rfsea_gen.control.BASE_MODES` or ``impedance-NAME`` of the
+    observers' topology (default ``open``), with the controller designed on
+    each observers' model (an unknown mode is refused with the draws).
 ``log = FILE.csv``, ``force = COLUMN``
     The known inputs of a recorded log (its columns named after the
     plant's known inputs, missing ones zero) drive the plant, and the log's
@@ -263,7 +264,7 @@ class _Reader:
         return value
 
     def scenario(self, plant: Topology) -> Scenario:
-        from ..control import MODES
+        from ..control import BASE_MODES
         from ..profiles import PROFILES
         from ..simulate import CASES
 
@@ -289,9 +290,10 @@ class _Reader:
             if name.lower().endswith(".csv"):
                 name = str(self.path.parent / name)
             mode = table.get("mode", "open")
-            if mode not in MODES:
+            if not isinstance(mode, str) or (mode not in BASE_MODES
+                                             and not mode.startswith("impedance-")):
                 self.fail("scenario.mode", f"unknown control mode {mode!r} (one of "
-                                           f"{', '.join(MODES)})")
+                                           f"{', '.join(BASE_MODES)} or impedance-NAME)")
             return Scenario("profile", name, mode=mode)
         return self.log(table, plant)
 
