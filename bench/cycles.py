@@ -755,57 +755,26 @@ int main(void)
 def fixed_program(name, module, table):
     """The integer ``<name>_kfq_step`` over ``table`` converted to counts with the
     header's LSB macros (rounded to nearest at compile time)."""
-    p, P = name, name.upper()
+    P = name.upper()
     lsb = ([f"{P}_Q_U_LSB_{n.upper()}" for n in module.INPUTS]
            + [f"{P}_Q_Y_LSB_{n.upper()}" for n in module.MEASURED])
-    args = [f"a{i}" for i in range(len(lsb))]
-    params = "".join(f", int32_t {a}" for a in args)
-    passed = "".join(f", {a}" for a in args)
-    rows = ",\n".join("    {" + ", ".join(f"COUNTS({float(v)!r}, {lsb[j]})"
-                                          for j, v in enumerate(row)) + "}" for row in table)
-    row = "".join(f", r[{i}]" for i in range(len(lsb)))
-    return f"""#include <stdint.h>
-#include "{p}_observer_q.h"
-#define COUNTS(v, lsb) ((int32_t)((v) / (lsb) + ((v) >= 0 ? 0.5 : -0.5)))
-void rt_hex(const char *label, uint32_t value);
-void cycles_begin(void);
-void cycles_end(void);
-static const int32_t rows_[{len(table)}][{len(lsb)}] = {{
-{rows}
-}};
-
-__attribute__((noipa)) int32_t bench_step({p}_kfq_t *s{params})
-{{
-    return {p}_kfq_step(s{passed});
-}}
-
-int main(void)
-{{
-    {p}_kfq_t s;
-    uint32_t acc = 0u;
-    int k;
-    {p}_kfq_init(&s);
-    cycles_begin();
-    for (k = 0; k < {len(table)}; ++k) {{
-        const int32_t *r = rows_[k];
-        acc += (uint32_t)bench_step(&s{row});
-    }}
-    cycles_end();
-    rt_hex("sum ", acc);
-    return 0;
-}}
-"""
+    return _integer_program(name, "kfq", lsb, [list(row) for row in table])
 
 
 def fixed_efo_program(name, module, table):
     """The integer ``<name>_efoq_step`` over the measured columns of ``table``,
     converted to counts as in :func:`fixed_program`."""
-    p, P = name, name.upper()
-    first = len(module.INPUTS)
+    P, first = name.upper(), len(module.INPUTS)
     lsb = [f"{P}_Q_Y_LSB_{n.upper()}" for n in module.MEASURED]
+    return _integer_program(name, "efoq", lsb, [list(row)[first:] for row in table])
+
+
+def _integer_program(p, kind, lsb, table):
+    """A program that steps ``<p>_<kind>_step`` (from ``<p>_observer_q.h``) over
+    the rows of ``table``, each value converted to counts of its LSB macro."""
     params = "".join(f", int32_t a{i}" for i in range(len(lsb)))
     passed = "".join(f", a{i}" for i in range(len(lsb)))
-    rows = ",\n".join("    {" + ", ".join(f"COUNTS({float(row[first + j])!r}, {lsb[j]})"
+    rows = ",\n".join("    {" + ", ".join(f"COUNTS({float(row[j])!r}, {lsb[j]})"
                                           for j in range(len(lsb))) + "}" for row in table)
     row = "".join(f", r[{i}]" for i in range(len(lsb)))
     return f"""#include <stdint.h>
@@ -818,17 +787,17 @@ static const int32_t rows_[{len(table)}][{len(lsb)}] = {{
 {rows}
 }};
 
-__attribute__((noipa)) int32_t bench_step({p}_efoq_t *s{params})
+__attribute__((noipa)) int32_t bench_step({p}_{kind}_t *s{params})
 {{
-    return {p}_efoq_step(s{passed});
+    return {p}_{kind}_step(s{passed});
 }}
 
 int main(void)
 {{
-    {p}_efoq_t s;
+    {p}_{kind}_t s;
     uint32_t acc = 0u;
     int k;
-    {p}_efoq_init(&s);
+    {p}_{kind}_init(&s);
     cycles_begin();
     for (k = 0; k < {len(table)}; ++k) {{
         const int32_t *r = rows_[k];

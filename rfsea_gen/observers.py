@@ -249,18 +249,47 @@ def _check_covariance(X, key, what, floor, fail):
 
 
 def _undetectable_mode(Ad, C, states):
-    """Name of a mode that is not stable and not seen by C, or None."""
-    eig, vec = np.linalg.eig(Ad)
+    """Name of a mode that is not stable and not seen by C, or None.
+
+    The mode is named by the state direction C cannot see (the null space of
+    the PBH matrix ``[z I - Ad; C]``), not by an eigenvector of ``Ad``: with a
+    repeated eigenvalue (two random walks, a rigid-body mode) an eigenvector
+    is an arbitrary member of the eigenspace, while the invisible direction is
+    unique (for a one-dimensional null space), e.g. the difference of two
+    estimated inputs acting on the same coordinate.
+    """
     n = Ad.shape[0]
-    for lam, v in zip(eig, vec.T):
+    for lam in np.linalg.eigvals(Ad):
         if abs(lam) < 1 - 1e-9:
             continue
         pbh = np.vstack([lam * np.eye(n) - Ad, C])
-        s = np.linalg.svd(pbh, compute_uv=False)
+        _, s, vh = np.linalg.svd(pbh)
         if s[-1] <= 1e-9 * s[0]:
-            dominant = states[int(np.argmax(np.abs(v)))]
-            return f"the mode at z = {lam.real:.6g}{lam.imag:+.3g}j (mostly {dominant})"
+            direction = _combination(vh[-1].conj(), states)
+            return f"the mode at z = {lam.real:.6g}{lam.imag:+.3g}j, in the direction {direction},"
     return None
+
+
+def _combination(v, states, tiny=1e-6) -> str:
+    """A state direction as a readable combination: the largest entry scaled
+    to 1, entries below ``tiny`` of it left out ("F_1 + F_2", "x_a - 0.5*x_b")."""
+    v = np.asarray(v)
+    k = int(np.argmax(np.abs(v)))
+    v = v / v[k]
+    v = v.real if np.allclose(v.imag, 0, atol=tiny) else v
+    text = ""
+    for c, name in zip(v, states):
+        if abs(c) < tiny:
+            continue
+        c = complex(c) if np.iscomplexobj(v) else float(c)
+        if isinstance(c, float):
+            sign, mag = ("-" if c < 0 else "+"), abs(c)
+            term = str(name) if np.isclose(mag, 1, rtol=1e-6) else f"{mag:.3g}*{name}"
+            text += f" {sign} {term}" if text else ("-" if sign == "-" else "") + term
+        else:
+            term = f"({c.real:.3g}{c.imag:+.3g}j)*{name}"
+            text += f" + {term}" if text else term
+    return text
 
 
 def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
@@ -273,7 +302,7 @@ def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
     mode = _undetectable_mode(Ad, C, model.states)
     if mode:
         fail("model.measured", f"the model is not detectable from ({', '.join(model.outputs)}): "
-                               f"{mode} is invisible")
+                               f"{mode} is invisible to them")
     try:
         P = la.solve_discrete_are(Ad.T, C.T, Qd, R)
     except (np.linalg.LinAlgError, ValueError) as err:

@@ -14,6 +14,7 @@ from rfsea_gen.observers import design, tustin, van_loan
 from rfsea_gen.topology import loads
 
 from harness import DERIVE
+from topologies import TWO_INPUTS
 
 
 @pytest.fixture
@@ -160,6 +161,28 @@ def test_impossible_design_is_located(old, new, key, words):
     err = _design_error(text)
     assert err.key == key, str(err)
     assert words in err.message, str(err)
+
+
+def _two_estimated(second_on):
+    """TWO_INPUTS with both actuators' forces estimated, the second acting on
+    ``second_on``: the Kalman filter cannot tell them apart."""
+    text = TWO_INPUTS.replace('acts_on = "x_a", description', 'acts_on = "x_a", estimated = true, '
+                              'description')
+    text = text.replace('acts_on = "-x_a", description', f'acts_on = "{second_on}", '
+                        'estimated = true, description')
+    text = text.replace("[observer.noise.input]\nF_1 = 1.0e-4\nF_2 = 1.0e-4\n", "")
+    return text.replace("F_e = 1.0e3\n", "F_e = 1.0e3\nF_1 = 1.0e3\nF_2 = 1.0e3\n")
+
+
+@pytest.mark.parametrize("second_on, direction", [("-x_a", "F_1 + F_2"), ("x_a", "F_1 - F_2")])
+def test_an_undetectable_design_names_the_invisible_combination(second_on, direction):
+    """Two estimated forces on one mass: the mode at z = 1 is repeated (three
+    random walks and the rigid body), and the direction named is the one the
+    sensors miss, in the file's names, not an arbitrary eigenvector."""
+    err = _design_error(_two_estimated(second_on))
+    assert err.key == "model.measured", str(err)
+    assert f"in the direction {direction}, is invisible" in err.message, str(err)
+    assert "\n" not in str(err)
 
 
 def test_observer_section_is_needed_for_design():
