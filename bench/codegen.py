@@ -68,16 +68,16 @@ def realistic_log(module, n, steps, seed=0):
     t = np.arange(n) * module.TS
     force = 50 * np.sin(2 * np.pi * t + phase[0]) + 10 * np.sin(2 * np.pi * 3.7 * t)
     torque = 0.0552 * np.sin(2 * np.pi * 8 * t + phase[1])
+    u = np.tile(torque[:, None], (1, len(module.INPUTS)))   # every known input (or none)
     est = module._ESTIMATED_STATES[0]
     x = np.zeros(module.AD.shape[0])
     y = np.empty((n, len(module.MEASURED)))
     for k in range(n):
         x[est] = force[k]
         y[k] = module.C @ x
-        x = module.AD @ x + module.BD[:, 0] * torque[k]
+        x = module.AD @ x + module.BD @ u[k]
     q = np.array([steps[name] for name in module.MEASURED])
-    return np.column_stack([np.tile(torque[:, None], (1, len(module.INPUTS))),
-                            np.round(y / q) * q])
+    return np.column_stack([u, np.round(y / q) * q])
 
 
 def long_log(module, n):

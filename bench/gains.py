@@ -50,23 +50,13 @@ def load_module(directory, name):
 
 
 def realistic_table(module, steps, n=TABLE, seed=0):
-    """Samples of the module's own discrete model driven by a 50 N / 1 Hz force and
-    an 8 Hz input, quantised like the encoders: [inputs..., measured...]."""
-    rng = np.random.default_rng(seed)
-    phase = rng.uniform(0, 2 * np.pi, 2)
-    t = np.arange(n) * module.TS
-    force = 50 * np.sin(2 * np.pi * t + phase[0]) + 10 * np.sin(2 * np.pi * 3.7 * t)
-    u = np.tile((0.0552 * np.sin(2 * np.pi * 8 * t + phase[1]))[:, None],
-                (1, len(module.INPUTS)))
-    est = module._ESTIMATED_STATES[0]
-    x = np.zeros(module.AD.shape[0])
-    y = np.empty((n, len(module.MEASURED)))
-    for k in range(n):
-        x[est] = force[k]
-        y[k] = module.C @ x
-        x = module.AD @ x + module.BD @ u[k]
-    q = np.array([steps[name] for name in module.MEASURED])
-    return np.column_stack([u, np.round(y / q) * q])
+    """bench/codegen.py's realistic samples (the module's own discrete model driven
+    by a 50 N / 1 Hz force and an 8 Hz input, quantised): [inputs..., measured...]."""
+    spec = importlib.util.spec_from_file_location("_bench_codegen",
+                                                  Path(__file__).resolve().parent / "codegen.py")
+    codegen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(codegen)
+    return codegen.realistic_log(module, n, steps, seed)
 
 
 def harness(name, table, steps, real):
