@@ -239,8 +239,7 @@ class Actuator:
         else:
             A, B, C = m.plant_state_space()
             D = np.zeros((C.shape[0], B.shape[1]))
-            n = m.n_dof
-            names = (m.states[:2 * n], m.all_inputs, m.coordinates)
+            names = (m.states[:m.n_plant_states], m.all_inputs, m.coordinates)
         try:
             import control
         except ImportError:

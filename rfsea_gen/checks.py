@@ -303,19 +303,16 @@ def _check_transfer(d, ref):
     all_agree, evidence, derived_text = True, [], {}
     for (output, input_), printed in ref.printed.items():
         key = f"{output}/{input_}"
-        if output not in d.coordinates or input_ not in d.all_inputs:
-            raise ValueError(f"{key}: no such response in the model (coordinates "
-                             f"{', '.join(d.coordinates)}; inputs {', '.join(d.all_inputs)})")
-        derived = d.transfer(output, input_)
+        derived = d.transfer(output, input_)   # a coordinate or an [outputs] entry
         difference = sp.cancel(sp.together(printed - derived))
-        out_dim = d.topology.coordinate(output).unit
+        out_dim = (d.topology.coordinate(output).unit if output in d.coordinates
+                   else d.topology.output(output).unit)
         in_dim = dims[next(u.symbol for u in d.topology.inputs if u.name == input_)]
         a, b = complex(derived.xreplace(values)), complex(printed.xreplace(values))
         evidence.append(_evidence(d, f"printed - derived = {difference}", printed,
                                   _relative(a, b), [("at_hz", _SPOT_FREQUENCY_HZ)],
                                   out_dim / in_dim, key))
-        derived_text[key] = str(sp.factor(d.numerators[d.coordinates.index(output),
-                                                        d.all_inputs.index(input_)])) + " / D(s)"
+        derived_text[key] = str(sp.factor(d.numerator(output, input_))) + " / D(s)"
         all_agree = all_agree and difference == 0
     printed_text = "; ".join(f"{k} = {v}" for k, v in ref.text.items())
     return _Comparison(all_agree, printed_text,

@@ -125,7 +125,8 @@ def cmd_ss(args) -> int:
             "A": _rows(m.A), "B": _rows(m.B), "C": _rows(m.C), "D": _rows(m.D),
             "parameters": m.parameters, "linear": d.linear,
             "symbolic": {k: _symbolic_rows(getattr(d, k)) for k in "ABCD"},
-            "conversions": [c.as_dict() for c in act.topology.conversions]})
+            "conversions": [c.as_dict() for c in act.topology.conversions],
+            "output_definitions": _output_definitions(act.topology, m)})
     if args.latex:
         for name in "ABCD":
             matrix = getattr(d, name)
@@ -137,11 +138,17 @@ def cmd_ss(args) -> int:
     _print_conversions(act.topology.conversions)
     print(f"  x = [{', '.join(m.states)}]   (estimated inputs are constant states)")
     print(f"  u = [{', '.join(m.inputs)}]   y = [{', '.join(m.outputs)}]")
+    for o in act.topology.outputs:
+        print(f"  {o.name} = {o.text}   ({o.unit_text}"
+              + (f", declared in {o.given_unit}" if o.given_unit else "") + ")")
     print("  x' = A x + B u,  y = C x + D u\n")
     for name in "AB":
         matrix = getattr(d, name)
         if matrix is None:
-            print(f"{name}: too large for a symbolic form; numeric below")
+            # massless coordinates: the state space is formed numerically (see the note)
+            why = ("not formed symbolically (massless coordinates)" if m.condensed
+                   or getattr(m, "first_order", ()) else "too large for a symbolic form")
+            print(f"{name}: {why}; numeric below")
             continue
         for i in range(matrix.rows):
             for j in range(matrix.cols):
@@ -152,6 +159,14 @@ def cmd_ss(args) -> int:
         for name in "ABCD":
             print(f"{name} =\n{getattr(m, name)}\n")
     return 0
+
+
+def _output_definitions(topology, m) -> list:
+    """Each ``[outputs]`` entry of ``ss --json``: its expression as written, its SI
+    unit, and its row over the plant state ``[q; q']`` (SI)."""
+    return [{"name": o.name, "value": o.text, "unit": o.unit_text,
+             "measured": o.name in m.outputs, "row": _rows(m.signal_row(o.name)[None])[0]}
+            for o in topology.outputs]
 
 
 def _print_conversions(conversions) -> None:
@@ -223,14 +238,18 @@ def cmd_tf(args) -> int:
                                  num[i][j], None if d.numerators is None else d.numerators[i, j])}
                             for j in range(len(m.all_inputs))]
                            for i in range(len(m.coordinates))],
-            "poles": [[float(p.real), float(p.imag)] for p in poles]})
+            "poles": [[float(p.real), float(p.imag)] for p in poles],
+            "signals": _output_transfers(act)})
+    signals = [o.name for o in act.topology.outputs]
     print(f"{m.name}: transfer matrix, inputs [{', '.join(m.all_inputs)}] "
-          f"to coordinates [{', '.join(m.coordinates)}], over a common denominator")
+          f"to coordinates [{', '.join(m.coordinates)}]"
+          + (f" and outputs [{', '.join(signals)}]" if signals else "")
+          + ", over a common denominator")
     if d.denominator is not None:
         print(f"  Delta(s) = {d.denominator}")
-        for i, out in enumerate(m.coordinates):
-            for j, inp in enumerate(m.all_inputs):
-                print(f"  {out}/{inp} = ({sp.factor(d.numerators[i, j])}) / Delta(s)")
+        for out in (*m.coordinates, *signals):
+            for inp in m.all_inputs:
+                print(f"  {out}/{inp} = ({sp.factor(d.numerator(out, inp))}) / Delta(s)")
     print("\nnumeric poles (rad/s):")
     for p in poles:
         if p == 0:   # exact: a factor s of Delta(s), the rigid-body pole
@@ -239,6 +258,24 @@ def cmd_tf(args) -> int:
         print(f"  {p.real:+.6g} {p.imag:+.6g}j"
               + (f"   ({abs(p) / (2 * np.pi):.4g} Hz)" if abs(p) > 0 else ""))
     return 0
+
+
+def _output_transfers(act) -> list:
+    """Each ``[outputs]`` entry's responses for ``tf --json``: its expression, and per
+    input its numerator over the common denominator, symbolic and numeric (over
+    the monic ``det(sI - A)``, as the coordinates' ``numerators``)."""
+    from .frf import numerator
+
+    d, m = act.derivation, act.model
+    out = []
+    for o in act.topology.outputs:
+        symbolic = [None if d.numerators is None else d.numerator(o.name, inp)
+                    for inp in m.all_inputs]
+        out.append({"name": o.name, "value": o.text, "unit": o.unit_text, "numerators": [
+            {"symbolic": None if e is None else str(e),
+             "coefficients": _exact_zero_coefficients(numerator(m, o.name, inp), e)}
+            for inp, e in zip(m.all_inputs, symbolic)]})
+    return out
 
 
 # --------------------------------------------------------------------------- check
@@ -256,8 +293,9 @@ def cmd_check(args) -> int:
     if not results:
         print(f"{act.name}: no reference equations in {args.topology}; nothing to check")
         return 0
+    width = max(8, *(len(r.name) for r in results))   # the status column lines up
     for r in results:
-        print(f"{r.name:8s} {r.status.value.upper():13s} {r.kind}")
+        print(f"{r.name:{width}s} {r.status.value.upper():13s} {r.kind}")
         print(f"    printed: {r.printed}")
         if r.status is not Status.AGREES:
             print(f"    derived: {r.derived}")
@@ -294,6 +332,8 @@ def cmd_generate(args) -> int:
     rendered = render_all(actuators)  # everything renders before anything is written
     for path, act in zip(paths, actuators):
         _symbolic_note(path, act)
+        for note in act.observers.notes:   # what the observers leave out, and why
+            print(f"rfsea-gen: note: {path}: {note}", file=sys.stderr)
         if act.controller_note:
             print(f"rfsea-gen: note: {path}: observers only, no controller: "
                   f"{act.controller_note}", file=sys.stderr)
@@ -334,6 +374,8 @@ def _estimate_lines(rms, mean=None, unit=""):
     from .estimates import Estimates
 
     for key, label in Estimates.LABELS.items():
+        if getattr(rms, key) is None:   # an observer these sensors do not allow
+            continue
         text = f"    {label:15s} {getattr(rms, key):8.3f} {unit}"
         if mean is not None:
             text += f"  ({getattr(mean, key):+.3f} {unit})"
@@ -576,7 +618,9 @@ def cmd_gains(args) -> int:
     sample_time = None if args.sample_time is None else parse_sample_time(args.sample_time)
     if args.out:
         _check_output_file(args.out)
-    gains = gains_for(_load(args.topology, args.param), sample_time)
+    actuator = _load(args.topology, args.param)
+    header = _load(args.topology, []) if args.param else actuator
+    gains = gains_for(actuator, sample_time, header=header)
     text = c_initializer(gains, args.symbol) if args.format == "c" else json_text(gains)
     if args.out:
         write_text_atomic(Path(args.out), text)

@@ -49,17 +49,19 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
     part with numbers as numbers, for ``templates/context.json.j2`` alone.
     """
     topology = derivation.topology
-    m, kf, efo = designs.model, designs.kalman, designs.efo
+    m, kf = designs.model, designs.kalman
     n_x = kf.Ad.shape[0]
     n_e = len(m.estimated)
     AM = kf.Ad @ kf.M
     estimate_index = list(range(n_x - n_e, n_x))
     units = {k: comment_text(v) for k, v in m.units.items()}
-    state_units = [comment_text(u) for u in derivation.state_units]
+    # the Kalman filter's states: the observer model's, which a reduction may
+    # have made fewer than the derivation's
+    states = kf.states or m.states
+    state_units = [comment_text(u) for u in (kf.state_units or derivation.state_units)]
     steps, limits = _sensor_scales(designs)
-    rest, efo_r = kalman_rest(kf, steps), efo_rest(efo)
-    efo_static = _chop(np.einsum("kjn,n->kj", efo.G, efo_r) + efo.H, steps)
-    kf_bound, efo_bound = state_bounds(designs)
+    rest = kalman_rest(kf, steps)
+    kf_bound, _ = state_bounds(designs)
     ctx = {
         "generator": f"rfsea-gen {__version__}",
         "name": topology.name,
@@ -73,7 +75,11 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
         "sample_rate_hz": literal(1.0 / kf.sample_time),
         "bound_margin": f"{BOUND_MARGIN:g}",
         "states": [{"name": s, "index": i, "unit": u}
-                   for i, (s, u) in enumerate(zip(m.states, state_units))],
+                   for i, (s, u) in enumerate(zip(states, state_units))],
+        # which observers exist, why one is left out, what the KF's model leaves out
+        "observers": list(designs.observers),
+        "omitted": {k: comment_text(v) for k, v in designs.omitted.items()},
+        "kf_notes": [comment_text(n) for n in kf.notes],
         "inputs": [{"name": u, "index": i, "unit": units[u]} for i, u in enumerate(m.inputs)],
         "outputs": [{"name": y, "index": j, "unit": units[y],
                      "step": literal(designs.spec.sensor_steps[y]), "limit": _both(limits[j]),
@@ -106,39 +112,17 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
             "bound_square": [_both(b * b) for b in kf_bound],
             "overflow": [_overflow_weight(b) for b in kf_bound],
         },
-        "efo": {
-            "order": efo.order,
-            "cutoff_hz": literal(efo.cutoff_hz),
-            "Af": matrix_literals(efo.Af), "bf": [literal(v) for v in efo.bf],
-            "G": [matrix_literals(efo.G[k]) for k in range(n_e)],
-            "H": matrix_literals(efo.H),
-            # one Q filter per measured signal: xi[k+1] = Af xi[k] + bf y[k]
-            "filter": [{"index": i, "terms": terms(efo.Af[i], "filter")
-                        + terms([efo.bf[i]], "measured", ["y"])} for i in range(efo.order)],
-            # estimate k = sum over signals j of G[k, j] xi_j + H[k, j] y_j
-            "output": [{"index": k, "signals": [
-                {"index": j, "name": y, "terms": terms(efo.G[k, j], "filter")
-                 + terms([efo.H[k, j]], "measured", [y])} for j, y in enumerate(m.outputs)]}
-                for k in range(n_e)],
-            "spectral_radius": literal(float(np.max(np.abs(efo.poles)))),
-            # init_from: each Q filter at rest for its constant signal y, and the
-            # estimate there (the static estimate)
-            "REST": [literal(v) for v in efo_r],
-            "rest": [{"index": i, "terms": terms([efo_r[i]], "measured", ["y"])}
-                     for i in range(efo.order)],
-            "rest_estimate": [{"index": k, "terms": terms(efo_static[k], "measured", m.outputs)}
-                              for k in range(n_e)],
-            "bound": [[_both(b) for b in row] for row in efo_bound],
-            "bound_square": [[_both(b * b) for b in row] for row in efo_bound],
-            "overflow": [[_overflow_weight(b) for b in row] for row in efo_bound],
-            "STATIC": matrix_literals(efo_static),
-        },
+        "efo": _efo_context(designs, steps),
     }
     # the runtime form of the KF reads these from a struct (rfsea_gen.gains)
     from .gains import gains_context, kalman_gains
     ctx["kf_gains"] = gains_context(kalman_gains(designs, topology))
     add_trees(ctx["kf"])
-    add_trees(ctx["efo"])
+    # the fused rows a float build computes without the terms float cannot hold
+    from .realise import add_single_rows
+    add_single_rows(ctx["kf"], kf_bound, limits, kf.C, kf_bound < _LARGEST_BOUND)
+    if ctx["efo"] is not None:
+        add_trees(ctx["efo"])
     if controller is not None:
         ctx["control"] = _control_context(designs, controller)
     if integer is not None:
@@ -158,6 +142,44 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
         # file's text, which the JSON carries as topology.units and control.impedances
         out["control_text"] = {k: comment_text(v) for k, v in header_text(controller).items()}
     return out
+
+
+def _efo_context(designs: Designs, steps) -> dict | None:
+    """The EFO, printed (None when the topology has none)."""
+    m, efo = designs.model, designs.efo
+    if efo is None:
+        return None
+    n_e = len(m.estimated)
+    efo_r = efo_rest(efo)
+    efo_static = _chop(np.einsum("kjn,n->kj", efo.G, efo_r) + efo.H, steps)
+    _, efo_bound = state_bounds(designs)
+    return {
+        "order": efo.order,
+        "cutoff_hz": literal(efo.cutoff_hz),
+        "Af": matrix_literals(efo.Af), "bf": [literal(v) for v in efo.bf],
+        "G": [matrix_literals(efo.G[k]) for k in range(n_e)],
+        "H": matrix_literals(efo.H),
+        # one Q filter per measured signal: xi[k+1] = Af xi[k] + bf y[k]
+        "filter": [{"index": i, "terms": terms(efo.Af[i], "filter")
+                    + terms([efo.bf[i]], "measured", ["y"])} for i in range(efo.order)],
+        # estimate k = sum over signals j of G[k, j] xi_j + H[k, j] y_j
+        "output": [{"index": k, "signals": [
+            {"index": j, "name": y, "terms": terms(efo.G[k, j], "filter")
+             + terms([efo.H[k, j]], "measured", [y])} for j, y in enumerate(m.outputs)]}
+            for k in range(n_e)],
+        "spectral_radius": literal(float(np.max(np.abs(efo.poles)))),
+        # init_from: each Q filter at rest for its constant signal y, and the
+        # estimate there (the static estimate)
+        "REST": [literal(v) for v in efo_r],
+        "rest": [{"index": i, "terms": terms([efo_r[i]], "measured", ["y"])}
+                 for i in range(efo.order)],
+        "rest_estimate": [{"index": k, "terms": terms(efo_static[k], "measured", m.outputs)}
+                          for k in range(n_e)],
+        "bound": [[_both(b) for b in row] for row in efo_bound],
+        "bound_square": [[_both(b * b) for b in row] for row in efo_bound],
+        "overflow": [[_overflow_weight(b) for b in row] for row in efo_bound],
+        "STATIC": matrix_literals(efo_static),
+    }
 
 
 def _control_context(designs: Designs, ctl) -> dict:
@@ -309,7 +331,8 @@ def _l1_gain(Phi, Gamma, limit=200_000):
 
 
 def state_bounds(designs: Designs):
-    """``(kf, efo)``: the largest |state| the generated code accepts.
+    """``(kf, efo)``: the largest |state| the generated code accepts (``efo`` None
+    without an EFO).
 
     ``BOUND_MARGIN`` times the l1 gain from the measurements, each at its
     sensor limit, to the state: the worst case that samples within their
@@ -323,11 +346,13 @@ def state_bounds(designs: Designs):
     n = kf.Ad.shape[0]
     phi = kf.Ad @ (np.eye(n) - kf.M @ kf.C)
     kf_bound = BOUND_MARGIN * _l1_gain(phi, kf.Ad @ kf.M) @ limits
+    # a state no measurement reaches (gain 0) is only required to be finite
+    kf_bound = np.where(kf_bound > 0, kf_bound, _LARGEST_BOUND)
+    if efo is None:
+        return np.minimum(kf_bound, _LARGEST_BOUND), None
     efo_gain = _l1_gain(efo.Af, efo.bf[:, None])[:, 0]
     efo_bound = BOUND_MARGIN * np.outer(limits, efo_gain)
-    # a state no measurement reaches (gain 0) is only required to be finite
     efo_bound = np.where(efo_bound > 0, efo_bound, _LARGEST_BOUND)
-    kf_bound = np.where(kf_bound > 0, kf_bound, _LARGEST_BOUND)
     return np.minimum(kf_bound, _LARGEST_BOUND), np.minimum(efo_bound, _LARGEST_BOUND)
 
 

@@ -14,7 +14,9 @@ estimates of the first estimated input of the observers' model:
     the Kalman filter's estimate.
 
 An :class:`Estimates` holds one value of each: the signals (arrays, one value
-a sample) or a statistic of their errors (floats: RMS, mean).
+a sample) or a statistic of their errors (floats: RMS, mean). An estimate the
+observers do not have (no EFO for these sensors, no static estimate) is None
+throughout: :meth:`Estimates.map` keeps it None and figures leave it out.
 :func:`estimates_figure` plots them against the true force.
 """
 
@@ -53,8 +55,13 @@ class Estimates:
         return [(name, getattr(self, name)) for name in self.names()]
 
     def map(self, function: Callable) -> "Estimates":
-        """The record of ``function(value)`` for each value."""
-        return Estimates(*(function(value) for _, value in self.items()))
+        """The record of ``function(value)`` for each value (None stays None)."""
+        return Estimates(*(None if value is None else function(value)
+                           for _, value in self.items()))
+
+    def present(self):
+        """``(name, value)`` pairs of the estimates that exist (not None)."""
+        return [(name, value) for name, value in self.items() if value is not None]
 
     def as_dict(self) -> dict:
         """``{"static": ..., "efo": ..., "kf": ...}`` (for JSON)."""
@@ -94,7 +101,7 @@ def estimates_figure(columns: dict, title: str = ""):
         top, bottom = axes[0, col], axes[1, col]
         unit = r.force_unit
         top.plot(r.t, r.true_force, "k", lw=2, label=f"true {r.force_name}")
-        for name, est in r.estimates.items():
+        for name, est in r.estimates.present():
             text, colour = Estimates.LABELS[name], COLOURS[name]
             top.plot(r.t, est, color=colour, lw=1, label=text)
             bottom.plot(r.t, est - r.true_force, color=colour, lw=1,

@@ -28,7 +28,10 @@ below the filter's own a-priori error ``sqrt(P_ii)``, fewer bits where the
 count ranges would not reach ``2**TARGET_COUNT_BITS``; each sensor's count
 range is the largest power of two whose worst case every state's format
 holds (:func:`_ranges`); the estimated state's LSB is the finest that holds
-its full scale. Defaults: the estimate's full scale is the static estimate at
+its full scale. A state whose change per sample takes more than a step
+coefficient holds (2**15 of its LSBs per LSB of a signal) gets an LSB coarser
+by the bits that needs, at most ``RESOLUTION_BITS`` (:func:`_coarsened`; the
+estimate also for the integer EFO's row, which shares its format). Defaults: the estimate's full scale is the static estimate at
 the count limits (the EFO's ``s^0`` row); an input's, the one whose steady
 effect on the estimate is that full scale, cut to ``INPUT_SHARE`` of any
 state's format.
@@ -54,6 +57,7 @@ the estimate in the Kalman filter's format.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -233,21 +237,24 @@ def _formats(designs: Designs, est: int, fail):
     return found
 
 
-def _full_scales(designs: Designs, y_range: np.ndarray, est: int):
+def _full_scales(designs: Designs, y_range: np.ndarray, est: int, l1_y=None):
     """``(estimate, inputs)``: the full scales, from ``[observer.fixed]`` or derived.
 
     The estimate's default is the static estimate at the count limits (or, for
     a model without one, the estimated state's l1 bound there); an input's,
     the one whose steady effect on the estimate equals that full scale (the
     DC gain of the filter from the input to the estimated state), or, for an
-    input with no steady effect, 1 in its unit.
+    input with no steady effect, 1 in its unit. ``l1_y`` is the filter's l1
+    gain from the samples to the state, when the caller has it already.
     """
     spec, kf, m = designs.spec, designs.kalman, designs.model
     estimate = spec.fixed_estimate
     if estimate is None:
-        estimate = float(np.abs(designs.efo.static_row) @ y_range)
+        static = designs.static_row
+        estimate = 0.0 if static is None else float(np.abs(static) @ y_range)
         if not estimate > 0:
-            estimate = float(_l1_gain(_phi(kf), kf.Ad @ kf.M)[est] @ y_range)
+            l1_y = _l1_gain(_phi(kf), kf.Ad @ kf.M) if l1_y is None else l1_y
+            estimate = float(l1_y[est] @ y_range)
     n = kf.Ad.shape[0]
     steady = np.linalg.solve(np.eye(n) - _phi(kf), kf.Bd)[est] if kf.Bd.size else np.zeros(0)
     inputs = []
@@ -287,14 +294,15 @@ def _ranges(designs: Designs, x_lsb: np.ndarray, est: int, fail):
     kf = designs.kalman
     steps = np.array([designs.spec.sensor_steps[y] for y in designs.model.outputs])
     phi = _phi(kf)
-    gain_y = BOUND_MARGIN * _l1_gain(phi, kf.Ad @ kf.M) * steps   # per count
+    l1_y = _l1_gain(phi, kf.Ad @ kf.M)
+    gain_y = BOUND_MARGIN * l1_y * steps   # per count
     gain_u = BOUND_MARGIN * _l1_gain(phi, kf.Bd) if kf.Bd.size else np.zeros((len(phi), 0))
     capacity = 2.0**STATE_BITS * x_lsb
     sensors = _sensor_counts(designs)
     bits = np.full(len(steps), COUNT_BITS)
     while True:
         y_max = np.minimum(np.minimum(sensors, 2.0**bits), 2.0**31 - 1)
-        estimate, inputs = _full_scales(designs, y_max * steps, est)
+        estimate, inputs = _full_scales(designs, y_max * steps, est, l1_y)
         inputs = _input_share(designs, inputs, gain_u, capacity, est)
         parts = gain_y * y_max
         bound = parts.sum(axis=1) + gain_u @ inputs
@@ -307,7 +315,8 @@ def _ranges(designs: Designs, x_lsb: np.ndarray, est: int, fail):
         j = int(np.argmax(np.where(bits > MIN_COUNT_BITS, parts[worst], -1.0)))
         if bits[j] <= MIN_COUNT_BITS or parts[worst, j] <= 0:
             fail(f"2**{MIN_COUNT_BITS} counts per sensor already drive "
-                 f"{designs.model.states[worst]} beyond its 32-bit format; give smaller full "
+                 f"{(designs.kalman.states or designs.model.states)[worst]} beyond its 32-bit "
+                 "format; give smaller full "
                  "scales in [observer.fixed]")
         bits[j] -= 1
 
@@ -393,6 +402,105 @@ def _step_row(coefficients: dict, limits: dict, fail) -> StepRow:
     return StepRow(terms, guard)
 
 
+def _update_rows(kf, est) -> list:
+    """``(output kind, output index, blocks)`` of every step row: the innovations
+    over the states, each state's change per sample, the estimate's correction."""
+    n = kf.Ad.shape[0]
+    rows = [("e", j, [("x", kf.C[j])]) for j in range(kf.C.shape[0])]
+    rows += [("x", i, [("x", (kf.Ad - np.eye(n))[i]), ("e", (kf.Ad @ kf.M)[i]),
+                       ("u", kf.Bd[i])]) for i in range(n)]
+    return rows + [("x", est, [("e", kf.M[est])])]
+
+
+def _signal_formats(kf, x_lsb, signals) -> tuple:
+    """``(lsb, limits)`` by signal kind for state LSBs ``x_lsb`` (``lsb["e_gain"]``:
+    the innovations' fractional bits)."""
+    bound, steps, y_max, u_lsb, u_max = signals
+    x_max = np.floor(bound / x_lsb).astype(np.int64)
+    e_gain, e_lsb, e_max = _innovation_formats(kf, steps, y_max, x_max * x_lsb)
+    return ({"x": x_lsb, "e": e_lsb, "u": u_lsb, "y": steps, "e_gain": e_gain},
+            {"x": x_max, "e": e_max, "u": u_max, "y": y_max})
+
+
+def _excess_bits(a: float, limit: int) -> int:
+    """How many bits too large ``a`` (output LSBs per input LSB) is for a step
+    coefficient: its shift (:func:`_step_coefficient`) must leave one guard bit."""
+    return max(0, 1 - _step_coefficient(a, limit)[1])
+
+
+def _worst_terms(kf, est, lsb, limits):
+    """``(excess bits, output kind, output index, (kind, index), coefficient)`` of
+    each step row's largest term that does not fit (terms negligible as in
+    :func:`_step_row` are not counted)."""
+    for out_kind, i, blocks in _update_rows(kf, est):
+        terms = [(kind, j, v * lsb[kind][j] / lsb[out_kind][i])
+                 for kind, values in blocks for j, v in enumerate(values) if v]
+        terms = [(_excess_bits(a, limits[k][j]), k, j, a) for k, j, a in terms
+                 if abs(a) * float(limits[k][j]) >= 2.0**-NEGLIGIBLE_BITS]
+        worst = max(terms, default=(0,), key=lambda t: (t[0], abs(t[-1])))
+        if worst[0] > 0:
+            yield worst[0], out_kind, i, worst[1:3], worst[3]
+
+
+def _coarsened(kf, est, x_lsb, signals) -> np.ndarray:
+    """State LSBs coarsened by the bits a step coefficient into them needs (at
+    most ``RESOLUTION_BITS`` each, what the formats keep below the filter's own
+    error; a coarser LSB only widens a state's format, so the bounds hold).
+
+    A state's change per sample can be many of its LSBs per LSB of a fine
+    innovation (a stiff spring's deflection measured in fine counts moves the
+    estimate by 2**16 of its LSBs per count): its coefficient would need a
+    negative shift, which the step rows do not have.
+    """
+    x_lsb = np.array(x_lsb, dtype=float)
+    coarsened = np.zeros(len(x_lsb), dtype=int)
+    for _ in range(RESOLUTION_BITS):
+        lsb, limits = _signal_formats(kf, x_lsb, signals)
+        grow = np.zeros(len(x_lsb), dtype=int)
+        for bits, out_kind, i, _, _ in _worst_terms(kf, est, lsb, limits):
+            if out_kind == "x":
+                grow[i] = max(grow[i], min(bits, RESOLUTION_BITS - coarsened[i]))
+        if not grow.any():
+            break
+        coarsened += grow
+        x_lsb = x_lsb * 2.0**grow
+    return x_lsb
+
+
+def _coefficient_problem(kf, est, lsb, limits, designs, estimate_fs) -> str:
+    """What to change when a step coefficient does not fit (empty when all do):
+    the row, the term, how large it is and the setting that makes it smaller."""
+    worst = max(_worst_terms(kf, est, lsb, limits), default=None, key=lambda t: t[0])
+    if worst is None:
+        return ""
+    bits, out_kind, i, (kind, j), a = worst
+    m = designs.model
+    states = kf.states or m.states
+    state_units = getattr(kf, "state_units", None) or ("",) * len(states)
+    names = {"x": states, "e": m.outputs, "u": m.inputs}
+    units = {"x": state_units, "e": [m.units.get(y, "") for y in m.outputs],
+             "u": [m.units.get(u, "") for u in m.inputs]}
+    signal = {"x": "state {}", "e": "the {} innovation", "u": "input {}"}
+
+    def format_of(k, index):
+        return f"{_power_text(lsb[k][index])} {units[k][index]}".rstrip()
+    why = (f"the step row of {signal[out_kind].format(names[out_kind][i])} takes "
+           f"{abs(a):.6g} of its LSBs ({format_of(out_kind, i)}) per LSB of "
+           f"{signal[kind].format(names[kind][j])} ({format_of(kind, j)}), {bits} bit(s) more "
+           f"than a {COEFF_BITS}-bit step coefficient with a shift holds")
+    if out_kind == "x" and i == est:
+        change = (f"give [observer.fixed] estimate, the estimate's full scale (now "
+                  f"{estimate_fs:.6g} {units['x'][est]}), at least {2**bits}x larger: "
+                  "a coarser estimate LSB").replace(" )", ")")
+    elif kind == "u":
+        change = (f"give {names['u'][j]} a full scale at least {2**bits}x smaller in "
+                  "[observer.fixed] inputs: a finer input LSB")
+    else:
+        change = ("the formats of the two signals are too far apart; give smaller full "
+                  "scales in [observer.fixed] or coarser sensor steps in [observer.sensors]")
+    return f"{why}; {change}"
+
+
 def fixed_design(designs: Designs, path="<design>") -> FixedDesign:
     """The integer Kalman filter of ``designs`` (formats by range analysis);
     ``path``, the topology file, is what an error names.
@@ -413,12 +521,19 @@ def fixed_design(designs: Designs, path="<design>") -> FixedDesign:
     x_lsb, (y_max, estimate_fs, input_fs, bound) = _formats(designs, est, fail)
     # the estimate is the output: as fine as its full scale allows in STATE_BITS
     x_lsb[est:] = _power_of_two_lsb(estimate_fs)
-    x_max = np.floor(bound / x_lsb).astype(np.int64)
     u_lsb = np.array([_power_of_two_lsb(b) for b in input_fs])
     u_max = np.floor(input_fs / u_lsb).astype(np.int64) if n_u else np.zeros(0, np.int64)
-    e_gain, e_lsb, e_max = _innovation_formats(kf, steps, y_max, x_max * x_lsb)
-    limits = {"x": x_max, "e": e_max, "u": u_max, "y": y_max}
-    lsb = {"x": x_lsb, "e": e_lsb, "u": u_lsb, "y": steps}
+    signals = (bound, steps, y_max, u_lsb, u_max)
+    # the integer EFO shares the estimate's format: coarse enough for its row too
+    # (first: coarsening only ever adds to it)
+    x_lsb[est:] *= 2.0**min(_efo_estimate_excess(designs, steps, y_max, x_lsb[est]),
+                            RESOLUTION_BITS)
+    x_lsb = _coarsened(kf, est, x_lsb, signals)
+    lsb, limits = _signal_formats(kf, x_lsb, signals)
+    problem = _coefficient_problem(kf, est, lsb, limits, designs, estimate_fs)
+    if problem:
+        fail(problem)
+    x_max, (e_gain, e_lsb, e_max) = limits["x"], (lsb["e_gain"], lsb["e"], limits["e"])
     S = kalman_rest(kf, steps)
 
     def row(out_lsb, blocks, quantise=_step_row):
@@ -427,9 +542,9 @@ def fixed_design(designs: Designs, path="<design>") -> FixedDesign:
                          for kind, values in blocks for j, v in enumerate(values) if v},
                         limits, fail)
     innovation = tuple(row(e_lsb[j], [("x", kf.C[j])]) for j in range(len(steps)))
-    fused = tuple(row(x_lsb[i], [("x", (kf.Ad - np.eye(n))[i]), ("e", (kf.Ad @ kf.M)[i]),
-                                 ("u", kf.Bd[i])]) for i in range(n))
-    correct = row(x_lsb[est], [("e", kf.M[est])])
+    updates = _update_rows(kf, est)[len(steps):]
+    fused = tuple(row(x_lsb[i], blocks) for _, i, blocks in updates[:n])
+    correct = row(x_lsb[est], updates[n][2])
     rest = tuple(row(x_lsb[i], [("y", S[i])], _quantised_row) for i in range(n))
     unit = np.zeros(n)
     unit[est] = 1.0
@@ -731,6 +846,48 @@ def _efo_formats(designs: Designs, kalman: FixedDesign, fail):
     return xi_gain, xi_max, rest
 
 
+def _efo_signals(designs: Designs, kalman, fail) -> tuple:
+    """``(xi_gain, xi_max, rest, lsb, limits, estimate coefficients)`` of the integer
+    EFO on the count ranges ``kalman.y_max`` (the estimate's row over the filter
+    deviations ``"x"`` and the counts ``"y"``, per unit, before its output LSB)."""
+    efo = designs.efo
+    order, steps = efo.order, np.array(kalman.y_lsb)
+    n_y = len(steps)
+    xi_gain, xi_max, rest = _efo_formats(designs, kalman, fail)
+    xi_lsb = np.array([steps[j] * 2.0**-xi_gain[j * order + i]
+                       for j in range(n_y) for i in range(order)])
+    d_max = np.array([xi_max[s] + abs(rest[s]) * kalman.y_max[s // order]
+                      for s in range(n_y * order)], dtype=np.int64)
+    limits = {"x": d_max, "y": np.array(kalman.y_max, dtype=np.int64)}
+    lsb = {"x": xi_lsb, "y": steps}
+    r = np.array(rest[:order], dtype=float) * 2.0**-np.array(xi_gain[:order], dtype=float)
+    static = efo.G[0] @ r + efo.H[0]
+    coefficients = {**{("x", j * order + i): efo.G[0, j, i]
+                       for j in range(n_y) for i in range(order)},
+                    **{("y", j): static[j] for j in range(n_y)}}
+    return xi_gain, xi_max, rest, lsb, limits, coefficients
+
+
+def _efo_estimate_excess(designs: Designs, y_lsb, y_max, est_lsb) -> int:
+    """How many bits coarser the estimate's LSB must be for the integer EFO's
+    estimate row (0 without an EFO, or when its design fails for another reason)."""
+    if designs.efo is None:
+        return 0
+    # what the EFO's formats read of the Kalman filter's design
+    ranges = SimpleNamespace(y_lsb=tuple(float(v) for v in y_lsb),
+                             y_max=tuple(int(v) for v in y_max))
+
+    def fail(message):
+        raise DesignError("", "", message)
+    try:
+        *_, lsb, limits, coefficients = _efo_signals(designs, ranges, fail)
+    except DesignError:
+        return 0
+    terms = [(v * lsb[k][j] / est_lsb, limits[k][j]) for (k, j), v in coefficients.items() if v]
+    return max((_excess_bits(a, limit) for a, limit in terms
+                if abs(a) * float(limit) >= 2.0**-NEGLIGIBLE_BITS), default=0)
+
+
 def fixed_efo_design(designs: Designs, kalman: FixedDesign | None = None,
                      path="<design>") -> FixedEFO:
     """The integer EFO of ``designs``, sharing the count ranges and the estimate's
@@ -755,26 +912,21 @@ def fixed_efo_design(designs: Designs, kalman: FixedDesign | None = None,
     efo = designs.efo
     order, steps = efo.order, np.array(kalman.y_lsb)
     n_y = len(steps)
-    xi_gain, xi_max, rest = _efo_formats(designs, kalman, fail)
-    xi_lsb = np.array([steps[j] * 2.0**-xi_gain[j * order + i]
-                       for j in range(n_y) for i in range(order)])
-    d_max = np.array([xi_max[s] + abs(rest[s]) * kalman.y_max[s // order]
-                      for s in range(n_y * order)], dtype=np.int64)
-    limits = {"x": d_max, "y": np.array(kalman.y_max, dtype=np.int64)}
-    lsb = {"x": xi_lsb, "y": steps}
+    xi_gain, xi_max, rest, lsb, limits, coefficients = _efo_signals(designs, kalman, fail)
+    xi_lsb, d_max = lsb["x"], limits["x"]
 
-    def row(out_lsb, coefficients):
+    def row(out_lsb, coefficients, fail=fail):
         return _step_row({key: v * lsb[key[0]][key[1]] / out_lsb
                           for key, v in coefficients.items() if v}, limits, fail)
     eye = np.eye(order)
     filters = tuple(row(xi_lsb[j * order + i],
                         {("x", j * order + c): (efo.Af - eye)[i, c] for c in range(order)})
                     for j in range(n_y) for i in range(order))
-    r = np.array(rest[:order], dtype=float) * 2.0**-np.array(xi_gain[:order], dtype=float)
-    static = efo.G[0] @ r + efo.H[0]
-    estimate = row(kalman.est_lsb, {**{("x", j * order + i): efo.G[0, j, i]
-                                       for j in range(n_y) for i in range(order)},
-                                    **{("y", j): static[j] for j in range(n_y)}})
+
+    def estimate_fail(message):
+        fail(f"the integer EFO's estimate row: {message}; give a larger full scale in "
+             "[observer.fixed] estimate (a coarser estimate LSB)")
+    estimate = row(kalman.est_lsb, coefficients, estimate_fail)
     design = FixedEFO(order=order, y_lsb=kalman.y_lsb, y_max=kalman.y_max,
                       xi_gain=tuple(xi_gain), xi_lsb=tuple(float(v) for v in xi_lsb),
                       xi_max=tuple(int(v) for v in xi_max), rest=tuple(rest),
@@ -1093,7 +1245,10 @@ def fixed_context(designs: Designs, derivation) -> dict:
     d = fixed_design(designs, topology.path)
     m = designs.model
     units = {k: comment_text(v) for k, v in m.units.items()}
-    state_units = [comment_text(u) for u in derivation.state_units]
+    # the Kalman filter's states (the observer model's, fewer after a reduction)
+    states = designs.kalman.states or m.states
+    state_units = [comment_text(u) for u in (designs.kalman.state_units
+                                             or derivation.state_units)]
     measured = list(m.outputs)
     est = d.estimate_state
     q = {
@@ -1108,7 +1263,7 @@ def fixed_context(designs: Designs, derivation) -> dict:
         "states": [{"index": i, "name": s, "NAME": s.upper(), "unit": state_units[i],
                     "lsb": literal(d.x_lsb[i]), "lsb_text": _power_text(d.x_lsb[i]),
                     "max": str(d.x_max[i]), "max_si": literal(d.x_max[i] * d.x_lsb[i])}
-                   for i, s in enumerate(m.states)],
+                   for i, s in enumerate(states)],
         "inputs": [{"index": j, "name": u, "NAME": u.upper(), "unit": units[u],
                     "lsb": literal(d.u_lsb[j]), "lsb_text": _power_text(d.u_lsb[j]),
                     "max": str(d.u_max[j]), "full_scale": literal(d.input_full_scale[j]),
@@ -1142,7 +1297,9 @@ def fixed_context(designs: Designs, derivation) -> dict:
     q["split_x"] = _halves(step, ("x",), lambda k, i: f"kf->x[{i}]")
     q["split_e"] = _halves([*q["fused"], q["correct"]], ("e",))
     q["split_u"] = _halves(q["fused"], ("u",))
-    q["efo"] = _efo_context(designs, d, topology.path, measured)
+    # the integer EFO only with a float one
+    q["efo"] = (None if designs.efo is None
+                else _efo_context(designs, d, topology.path, measured))
     return _sorted(q)
 
 

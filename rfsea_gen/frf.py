@@ -4,7 +4,12 @@ The responses are evaluated from the second-order matrices
 (:meth:`rfsea_gen.model.Model.transfer`). Resonances are the model's
 underdamped poles, the eigenvalues of the non-augmented state matrix
 ``[[0, I], [-M^-1 K, -M^-1 C]]``; antiresonances are the underdamped zeros
-of each response's numerator polynomial (from ``scipy.signal.ss2tf``).
+of each response: the finite generalised eigenvalues of its Rosenbrock
+pencil ``[[A - sI, b], [c, 0]]``. (The numerator's coefficients from
+``scipy.signal.ss2tf`` are differences of large numbers: their rounding
+noise is a polynomial of its own whose roots are spurious zeros far above
+the model's modes. The pencil is solved by QZ, backward stable, and never
+forms the coefficients.)
 A pole and a zero that coincide cancel and are reported in neither list.
 Each is reported as a frequency ``|p| / 2 pi`` in Hz and a damping ratio
 ``-Re(p) / |p|``; only complex pairs (``Im p > 0``) count.
@@ -20,14 +25,19 @@ from .model import Model
 
 __all__ = ["Mode", "Response", "FrequencyResponse", "frequency_grid", "poles", "numerator",
            "zeros", "modes", "frequency_response", "figure", "report_lines", "DEFAULT_BAND",
-           "DEFAULT_POINTS"]
+           "DEFAULT_POINTS", "INFINITE_ZERO_TOLERANCE", "SINGULAR_PENCIL_TOLERANCE"]
 
 #: Default band in Hz and number of log-spaced points.
 DEFAULT_BAND = (0.5, 200.0)
 DEFAULT_POINTS = 600
-#: Relative size below which a (frequency-scaled) numerator coefficient is
-#: numerical noise from leading-coefficient cancellation.
-COEFFICIENT_TOLERANCE = 1e-8
+#: A generalised eigenvalue of the Rosenbrock pencil larger than the (balanced)
+#: pencil's norm over this is infinite: QZ returns an infinite one as
+#: ``beta ~ eps``, i.e. ~1e16 times the norm, and no zero of a model in float
+#: is meaningful that far above its entries.
+INFINITE_ZERO_TOLERANCE = 1e-9
+#: Relative size of ``alpha`` and ``beta`` both below which the pencil is
+#: singular: the input does not reach the coordinate (an identically zero response).
+SINGULAR_PENCIL_TOLERANCE = 1e-12
 #: Relative distance at which a pole and a zero cancel.
 CANCEL_TOLERANCE = 1e-6
 
@@ -104,33 +114,99 @@ def poles(model: Model) -> np.ndarray:
 
 
 def numerator(model: Model, output: str, input: str) -> np.ndarray:
-    """Numerator coefficients (descending powers of s) over the monic ``det(sI - A)``.
+    """Numerator coefficients (descending powers of s) over the monic ``det(sI - A)``
+    of ``input`` -> ``output`` (a coordinate or an ``[outputs]`` entry).
 
-    Leading coefficients that are numerical noise are removed: a coefficient
-    counts when, scaled by the frequency scale ``w0^power`` (``w0`` the largest
-    pole magnitude), it is above ``COEFFICIENT_TOLERANCE`` of the largest.
+    Formed from the response's :func:`zeros` and its gain, ``k * prod(s - z)``,
+    so its degree is exact and it carries no rounding-noise leading terms. The
+    gain ``k`` is the response at one point ``s0`` on the frequency scale of
+    the poles, times ``prod(s0 - p) / prod(s0 - z)``.
     """
-    from scipy import signal
-
-    A, B, C = model.plant_state_space()
-    i, j = model.coordinates.index(output), model.all_inputs.index(input)
-    num, _ = signal.ss2tf(A, B[:, [j]], C[[i]], np.zeros((1, 1)))
-    coefficients = np.asarray(num[0], dtype=float)
-    p = np.abs(poles(model))
-    w0 = p.max() if p.size and p.max() > 0 else 1.0
-    scaled = np.abs(coefficients) * w0 ** np.arange(len(coefficients) - 1, -1, -1)
-    keep = scaled >= COEFFICIENT_TOLERANCE * scaled.max(initial=0.0)
-    if not keep.any():
+    j, row = model.all_inputs.index(input), _response_row(model, output)
+    A, B, _ = model.plant_state_space()
+    z = _pencil_zeros(A, B[:, [j]], row[None])
+    if z is None:   # the input does not reach the signal
         return np.zeros(1)
-    return coefficients[int(np.argmax(keep)):]
+    p = np.linalg.eigvals(A)
+    s0 = _gain_point(p, np.concatenate([p, z]))
+    g = _response_at(model, row, j, s0)
+    gain = g * np.prod(s0 - p) / np.prod(s0 - z)
+    if gain == 0:
+        return np.zeros(1)
+    return np.real(gain * np.poly(z)) if z.size else np.array([gain.real])
 
 
 def zeros(model: Model, output: str, input: str) -> np.ndarray:
-    """Finite zeros of one response (roots of its cleaned numerator)."""
-    num = numerator(model, output, input)
-    if len(num) < 2 or not np.any(num):
-        return np.zeros(0, dtype=complex)
-    return np.roots(num).astype(complex)
+    """Finite zeros of one response: the finite generalised eigenvalues of the
+    Rosenbrock pencil ``[[A - sI, b], [c, 0]]`` of its SISO state space (none
+    when the input does not reach the coordinate)."""
+    A, B, _ = model.plant_state_space()
+    z = _pencil_zeros(A, B[:, [model.all_inputs.index(input)]],
+                      _response_row(model, output)[None])
+    return np.zeros(0, dtype=complex) if z is None else z
+
+
+def _response_row(model: Model, output: str) -> np.ndarray:
+    """The row over the plant state that reads a coordinate or an ``[outputs]`` entry."""
+    row = model.signal_row(output)
+    if row is None:
+        raise ValueError(f"{output}: no coordinate or [outputs] entry of that name")
+    return row
+
+
+def _response_at(model: Model, row: np.ndarray, j: int, s0: complex) -> complex:
+    """The response of the signal ``row`` (over ``[q; q']``) to input ``j`` at ``s0``.
+
+    From the second-order solve, not the first-order resolvent: ``(s0 I - A)``
+    mixes positions and velocities and loses digits on the poles' frequency
+    scale. (A model with first-order coordinates has no ``[q; q']`` row: the
+    resolvent it is.)
+    """
+    n = model.n_dof
+    if len(row) != 2 * n:
+        A, B, _ = model.plant_state_space()
+        return complex(row @ np.linalg.solve(s0 * np.eye(len(A)) - A, B[:, j]))
+    Q = np.linalg.solve(model.mass * s0**2 + model.damping * s0 + model.stiffness,
+                        model.forcing[:, j])
+    return complex(row[:n] @ Q + s0 * (row[n:] @ Q))
+
+
+def _pencil_zeros(A, b, c):
+    """Finite zeros of ``c (sI - A)^-1 b``, or None when it is identically zero.
+
+    The pencil ``[[A, b], [c, 0]] - s [[I, 0], [0, 0]]`` is balanced by a
+    diagonal similarity first (it leaves the second matrix and the zeros
+    unchanged) so that positions and velocities of very different scales
+    do not blur the infinite eigenvalues into finite ones.
+    """
+    import scipy.linalg
+
+    n = len(A)
+    M = np.block([[A, b], [c, np.zeros((1, 1))]])
+    M, _ = scipy.linalg.matrix_balance(M, permute=False)
+    E = np.zeros_like(M)
+    E[:n, :n] = np.eye(n)
+    alpha, beta = scipy.linalg.eig(M, E, right=False, homogeneous_eigvals=True)
+    scale = max(np.abs(M).max(), 1e-300)
+    if np.any((np.abs(alpha) <= SINGULAR_PENCIL_TOLERANCE * scale)
+              & (np.abs(beta) <= SINGULAR_PENCIL_TOLERANCE)):
+        return None
+    finite = np.abs(alpha) * INFINITE_ZERO_TOLERANCE < np.abs(beta) * scale
+    z = alpha[finite] / beta[finite]
+    # a real zero has a real eigenvalue up to rounding; conjugate pairs stay pairs
+    z = np.where(np.abs(z.imag) <= 1e-12 * np.abs(z), z.real, z)
+    return np.sort_complex(z.astype(complex))
+
+
+def _gain_point(poles_, roots) -> complex:
+    """A point on the poles' frequency scale (where the resolvent is well
+    conditioned), well away from every one of ``roots``."""
+    scale = max(np.abs(poles_).max(initial=0.0), 1.0)
+    for angle in (1.1, 1.3, 0.9, 1.5):
+        s0 = 1.37 * scale * np.exp(1j * angle)
+        if np.all(np.abs(s0 - roots) > 1e-3 * scale):
+            return s0
+    return s0
 
 
 def modes(roots) -> tuple[Mode, ...]:
@@ -244,9 +320,13 @@ def report_lines(fr: FrequencyResponse) -> list[str]:
             if abs(p.imag) <= 1e-9 * abs(p)]
     lines = [f"{fr.name}: frequency responses, {fr.freq_hz[0]:g}-{fr.freq_hz[-1]:g} Hz "
              f"({len(fr.freq_hz)} log-spaced points)",
-             f"  poles: {_mode_text(modes(fr.poles))}; real: {', '.join(real) or '-'} rad/s",
-             f"  {'response':<16} {'resonances':<32} antiresonances"]
-    for r in fr.responses:
-        lines.append(f"  {r.output + '/' + r.input:<16} {_mode_text(r.resonances):<32} "
-                     f"{_mode_text(r.antiresonances)}")
+             f"  poles: {_mode_text(modes(fr.poles))}; real: {', '.join(real) or '-'} rad/s"]
+    # the columns line up on the longest name and resonance list
+    names = [f"{r.output}/{r.input}" for r in fr.responses]
+    peaks = [_mode_text(r.resonances) for r in fr.responses]
+    w_name = max([16, *map(len, names)])
+    w_peak = max([32, *map(len, peaks)])
+    lines.append(f"  {'response':<{w_name}} {'resonances':<{w_peak}} antiresonances")
+    for name, peak, r in zip(names, peaks, fr.responses):
+        lines.append(f"  {name:<{w_name}} {peak:<{w_peak}} {_mode_text(r.antiresonances)}")
     return lines

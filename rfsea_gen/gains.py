@@ -136,7 +136,7 @@ def kalman_gains(designs: Designs, topology: Topology) -> KalmanGains:
         name=topology.name, sample_time=float(kf.sample_time),
         parameters={p.name: float(p.value) for p in topology.parameters},
         source=comment_text(_file_name(topology.path)), source_sha256=topology.source_sha256,
-        states=tuple(m.states), inputs=tuple(m.inputs), outputs=tuple(m.outputs),
+        states=tuple(kf.states or m.states), inputs=tuple(m.inputs), outputs=tuple(m.outputs),
         estimate_state=kf.Ad.shape[0] - n_estimated,
         members={k: np.array(v, dtype=float) for k, v in members.items()})
 
@@ -189,7 +189,7 @@ def at_sample_time(topology: Topology, sample_time: float) -> Topology:
         spec, sample_time=float(sample_time)))
 
 
-def gains_for(actuator, sample_time: float | None = None) -> KalmanGains:
+def gains_for(actuator, sample_time: float | None = None, header=None) -> KalmanGains:
     """The runtime gains of an :class:`~rfsea_gen.actuator.Actuator`.
 
     Parameters
@@ -198,6 +198,9 @@ def gains_for(actuator, sample_time: float | None = None) -> KalmanGains:
         The topology through the pipeline (with any parameter overrides).
     sample_time : float, optional
         Design for this sample time instead of the file's.
+    header : Actuator, optional
+        The topology the firmware's header was generated from (by default
+        ``actuator`` itself): the gains must fit its struct.
 
     Returns
     -------
@@ -206,7 +209,9 @@ def gains_for(actuator, sample_time: float | None = None) -> KalmanGains:
     Raises
     ------
     UsageError
-        A sample time the topology cannot be sampled at.
+        A sample time the topology cannot be sampled at, or gains whose
+        filter has other states than the header's (a mode residualised at one
+        rate and not at the other).
     DesignError
         A design the topology's settings make impossible.
 
@@ -216,15 +221,36 @@ def gains_for(actuator, sample_time: float | None = None) -> KalmanGains:
     >>> gains_for(act, sample_time=5e-4).members["M"]            # doctest: +SKIP
     """
     if sample_time is None:
-        return kalman_gains(actuator.observers, actuator.topology)
-    topology = at_sample_time(actuator.topology, sample_time)
-    try:
-        designs = design(topology, actuator.model)
-    except DesignError as err:
-        if err.key != "observer.sample_time":
-            raise
-        raise UsageError("--sample-time", f"{sample_time:g}", err.message) from None
-    return kalman_gains(designs, topology)
+        gains = kalman_gains(actuator.observers, actuator.topology)
+    else:
+        topology = at_sample_time(actuator.topology, sample_time)
+        try:
+            designs = design(topology, actuator.model)
+        except DesignError as err:
+            if err.key != "observer.sample_time":
+                raise
+            raise UsageError("--sample-time", f"{sample_time:g}", err.message) from None
+        gains = kalman_gains(designs, topology)
+    _check_fits_header(header or actuator, gains, sample_time)
+    return gains
+
+
+def _check_fits_header(header, gains: KalmanGains, sample_time) -> None:
+    """Refuse gains whose filter has other states than the generated header's.
+
+    The header is generated from the file as written; another sample time or
+    parameter values can change which modes the observers' model residualises
+    or leaves out, and then the gains do not fit the header's struct.
+    """
+    header = header.observers.kalman.states
+    if tuple(gains.states) == tuple(header):
+        return
+    option, value = (("--sample-time", f"{sample_time:g}") if sample_time is not None
+                     else ("--param", "values"))
+    raise UsageError(option, value, f"the observers' model then has the states "
+                     f"({', '.join(gains.states)}), the generated header's has "
+                     f"({', '.join(header)}): these gains do not fit its struct; "
+                     "generate the header for this design instead")
 
 
 # --------------------------------------------------------------------------- printed

@@ -39,8 +39,9 @@ from .observers import Designs
 __all__ = ["FORMAT", "document"]
 
 #: The value of the document's ``"format"`` field; changes when a field changes
-#: meaning or goes away (format 1 was the template context alone, as strings).
-FORMAT = "rfsea-gen context 2"
+#: meaning or goes away (format 1 was the template context alone, as strings;
+#: format 2 always had an EFO and the Kalman filter on the model's states).
+FORMAT = "rfsea-gen context 3"
 
 _KALMAN_NOTES = (
     "M is the filtered (current-estimate) gain the generated code uses (the generated Python "
@@ -87,7 +88,8 @@ def document(designs: Designs, derivation, controller=None, context: dict | None
     derivation : Derivation
         Its topology names the document.
     controller : ControllerDesign, optional
-        None for a topology without one (``"control"`` is then null).
+        None for a topology without one (``"control"`` is then null). Without
+        an EFO, ``"efo"`` is null and ``"omitted"`` says why.
     context : dict, optional
         The template context, stored as it is under ``"context"``.
 
@@ -122,7 +124,16 @@ def document(designs: Designs, derivation, controller=None, context: dict | None
             "A": nums("model.A", m.A), "B": nums("model.B", m.B),
             "C": nums("model.C", m.C), "D": nums("model.D", m.D),
         },
+        # the observers generated, and those left out with the reason ("efo" is
+        # then null)
+        "observers": [{"name": name} for name in designs.observers],
+        "omitted": [{"name": name, "description": why} for name, why in designs.omitted.items()],
         "kalman": {
+            # the observer model's states: the model's, or fewer after a reduction
+            # (x_model ~= basis @ x; the notes end with what was left out)
+            "states": list(kf.states or m.states),
+            "state_units": list(kf.state_units or m.state_units),
+            "basis": nums("kalman.basis", np.eye(n_x) if kf.basis is None else kf.basis),
             "sample_time": nums("kalman.sample_time", kf.sample_time),
             "Ad": nums("kalman.Ad", kf.Ad), "Bd": nums("kalman.Bd", kf.Bd),
             "C": nums("kalman.C", kf.C),
@@ -132,9 +143,9 @@ def document(designs: Designs, derivation, controller=None, context: dict | None
             "Z": nums("kalman.Z", (np.eye(n_x) - kf.M @ kf.C) @ kf.P),
             "M": nums("kalman.M", kf.M), "L": nums("kalman.L", kf.predictor_gain),
             "spectral_radius": nums("kalman.spectral_radius", np.max(np.abs(kf.poles))),
-            "notes": list(_KALMAN_NOTES),
+            "notes": list(_KALMAN_NOTES) + list(kf.notes),
         },
-        "efo": {
+        "efo": None if efo is None else {
             "sample_time": nums("efo.sample_time", efo.sample_time),
             "order": efo.order,
             "cutoff_hz": nums("efo.cutoff_hz", efo.cutoff_hz),

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import functools
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
@@ -80,7 +80,9 @@ class Derivation:
         inputs in declaration order (exact when ``linear``).
     A, B, C, D : sympy.Matrix or None
         Augmented state space, None when the model is too large to invert
-        symbolically (see ``SYMBOLIC_LIMIT``).
+        symbolically (see ``SYMBOLIC_LIMIT``). ``C`` and ``D`` are always
+        formed: one row per measured coordinate or output, ``C`` over
+        ``[q; q'; estimated inputs]``, ``D`` over the known inputs.
     states, state_units : tuple of str
         Names of the augmented states (``q``, ``q_dot``, estimated inputs)
         and their units as text (``m``, ``m/s``, ``N``).
@@ -118,6 +120,12 @@ class Derivation:
     denominator: sp.Expr | None
     state_units: tuple = ()
     symbolic_note: str | None = None
+    #: each ``[outputs]`` entry by name: its expression in the independent
+    #: coordinates and velocities (dependent coordinates substituted)
+    output_expressions: dict = field(default_factory=dict)
+    #: each ``[outputs]`` entry by name: its row over ``[q; q']`` (independent),
+    #: linearised about the origin (a 1 x 2n matrix; a plant reads it)
+    output_rows: dict = field(default_factory=dict)
 
     @property
     def coordinates(self) -> tuple:
@@ -145,17 +153,103 @@ class Derivation:
     @functools.cached_property
     def accelerations(self) -> dict:
         """Independent acceleration symbol -> expression in coordinates, velocities
-        and inputs (the model's trajectories)."""
+        and inputs (the model's trajectories).
+
+        With massless coordinates (a zero row and column of the mass matrix)
+        their equations are algebraic: they are solved for those coordinates,
+        which map (with their velocities and accelerations) to expressions in
+        the others, as the static condensation of :mod:`rfsea_gen.model` does.
+        A damped massless coordinate is a first-order state: its equation is
+        solved for its velocity (an expression in the coordinates, the other
+        velocities and the inputs); its acceleration is mapped only when that
+        expression has no input in it (it would need the input's rate).
+        """
         mass, rest = self.acceleration_form()
-        qdd = [c.acceleration for c in self.independent_coordinates]
-        return {a: sp.cancel(v) for a, v in zip(qdd, mass.LUsolve(-rest))}
+        coordinates = self.independent_coordinates
+        n = len(coordinates)
+        massless = [i for i in range(n) if mass.row(i).is_zero_matrix
+                    and mass.col(i).is_zero_matrix]
+        if not massless:
+            qdd = [c.acceleration for c in coordinates]
+            return {a: sp.cancel(v) for a, v in zip(qdd, mass.LUsolve(-rest))}
+        damped = damped_massless(self.damping, massless)
+        condensed = [i for i in massless if i not in damped]
+        inertial = [i for i in range(n) if i not in massless]
+        # linear in the massless coordinates (the derivation has checked their
+        # stiffness block is regular): q_0 = -gain^-1 (algebraic at q_0 = 0)
+        at = _solve_linear(rest, condensed, [coordinates[i].symbol for i in condensed])
+        rest = rest.xreplace(at)
+        # the damped ones' equations, linear in their velocities (damping block regular)
+        rates = _solve_linear(rest, damped, [coordinates[i].velocity for i in damped])
+        rest = rest.xreplace(rates)
+        solved = mass.extract(inertial, inertial).LUsolve(-rest.extract(inertial, [0]))
+        out = {coordinates[i].acceleration: sp.cancel(v) for i, v in zip(inertial, solved)}
+        out.update({k: sp.cancel(v) for k, v in rates.items()})
+        inputs = {u.symbol for u in self.topology.inputs}
+        rate = {coordinates[i].symbol: coordinates[i].velocity for i in inertial}
+        rate.update({coordinates[i].symbol: rates[coordinates[i].velocity] for i in damped})
+        rate.update({coordinates[i].velocity: out[coordinates[i].acceleration]
+                     for i in inertial})
+
+        def derivative(value):
+            """d/dt on the model's trajectories; None when it needs an input's rate."""
+            if value.free_symbols & inputs:
+                return None
+            return sp.cancel(sum((sp.diff(value, x) * dx for x, dx in rate.items()), sp.S.Zero))
+
+        for i in damped:
+            acceleration = derivative(rates[coordinates[i].velocity])
+            if acceleration is not None:
+                out[coordinates[i].acceleration] = acceleration
+        for i in condensed:
+            c = coordinates[i]
+            out[c.symbol] = sp.cancel(at[c.symbol])
+            velocity = derivative(at[c.symbol])
+            if velocity is not None:
+                out[c.velocity] = velocity
+                acceleration = derivative(velocity)
+                if acceleration is not None:
+                    out[c.acceleration] = acceleration
+        return out
+
+    def measured_expression(self, name: str) -> sp.Expr:
+        """A measured coordinate's or output's expression in the independent
+        coordinates and velocities (what a nonlinear sensor model reads)."""
+        return _signal(self.topology, self.dependent_solution, self.output_expressions, name)
 
     def transfer(self, output: str, input: str) -> sp.Expr:
-        """One entry of the transfer matrix, numerator over the common denominator."""
+        """One entry of the transfer matrix, numerator over the common denominator
+        (``output`` a coordinate or an ``[outputs]`` entry, :meth:`numerator`)."""
+        return self.numerator(output, input) / self.denominator
+
+    def numerator(self, output: str, input: str) -> sp.Expr:
+        """The numerator over the common denominator of ``input`` -> ``output``.
+
+        ``output`` is a coordinate or an ``[outputs]`` entry; an entry's response
+        is its row over ``[q; q']`` (linearised about the origin) applied to the
+        independent coordinates' responses ``Q`` and ``s Q``.
+
+        Raises
+        ------
+        ValueError
+            When the model is too large for a symbolic transfer matrix, or
+            ``output``/``input`` names no coordinate, ``[outputs]`` entry or input.
+        """
         if self.numerators is None:
             raise ValueError("model too large for a symbolic transfer matrix")
-        i, j = self.coordinates.index(output), self.all_inputs.index(input)
-        return self.numerators[i, j] / self.denominator
+        if input not in self.all_inputs or (output not in self.coordinates
+                                            and output not in self.output_rows):
+            raise ValueError(f"{output}/{input}: no such response in the model (coordinates "
+                             f"{', '.join(self.coordinates)}; outputs "
+                             f"{', '.join(self.output_rows) or '-'}; inputs "
+                             f"{', '.join(self.all_inputs)})")
+        j = self.all_inputs.index(input)
+        if output in self.coordinates:
+            return self.numerators[self.coordinates.index(output), j]
+        rows = [self.coordinates.index(c.name) for c in self.independent_coordinates]
+        n, row = len(rows), self.output_rows[output]
+        return sp.collect(sp.expand(sum((row[c] + LAPLACE * row[n + c]) * self.numerators[i, j]
+                                        for c, i in enumerate(rows))), LAPLACE)
 
 
 def derive(topology: Topology) -> Derivation:
@@ -165,7 +259,9 @@ def derive(topology: Topology) -> Derivation:
     ------
     TopologyError
         When the constraints cannot be solved for the dependent
-        coordinates, the mass matrix is singular, the origin is not an
+        coordinates, the mass matrix is singular (other than by massless
+        coordinates that static condensation eliminates: then ``A``, ``B``
+        are None and ``symbolic_note`` says so), the origin is not an
         equilibrium, or a derived expression has inconsistent units.
     """
     top = topology
@@ -202,8 +298,11 @@ def derive(topology: Topology) -> Derivation:
         raise TopologyError(top.path, "energy.potential", "the origin is not an equilibrium "
                             f"(the resting generalised forces are {list(offset)}); write the "
                             "energies about the equilibrium")
-    _check_mass(top, mass)
-    note = _symbolic_note(mass, damping, stiffness)
+    massless = _massless_coordinates(top, mass, damping, stiffness, forcing)
+    _check_mass(top, mass, massless)
+    budget_note = _symbolic_note(mass, damping, stiffness)
+    note = " ".join(filter(None, (_massless_note(top, massless, damped_massless(
+        damping, massless)), budget_note))) or None
     for j, i in enumerate(top.inputs):
         if all(f == 0 for f in forcing[:, j]):
             raise TopologyError(top.path, f"inputs.{i.name}.acts_on", f"input {i.name} enters "
@@ -213,13 +312,15 @@ def derive(topology: Topology) -> Derivation:
     estimated = [i for i in top.inputs if i.estimated]
     A, B = (None, None) if note else _state_space(mass, damping, stiffness, forcing,
                                                    top.inputs)
-    measured_rows = [top.coordinates.index(top.coordinate(n)) for n in top.measured]
-    n = len(independent)
-    C = sp.zeros(len(measured_rows), 2 * n + len(estimated))
-    for r, row in enumerate(measured_rows):
-        C[r, :n] = embedding[row, :].xreplace(at_rest)
-    D = sp.zeros(len(measured_rows), len(known))
-    numerators, denominator = (None, None) if note else _transfer_matrix(
+    output_expressions = {o.name: sp.expand(o.expression.xreplace(substitution))
+                          for o in top.outputs}
+    _check_outputs(top, output_expressions, q + qd, at_rest, linear)
+    measured = [_signal(top, solution, output_expressions, name) for name in top.measured]
+    C, D = _measurement_matrices(measured, q + qd + [i.symbol for i in estimated],
+                                 [i.symbol for i in known], at_rest)
+    output_rows = {name: _measurement_matrices([e], q + qd, [], at_rest)[0]
+                   for name, e in output_expressions.items()}
+    numerators, denominator = (None, None) if budget_note else _transfer_matrix(
         mass, damping, stiffness, forcing, embedding.xreplace(at_rest))
     states = (tuple(c.name for c in independent)
               + tuple(c.name + "_dot" for c in independent)
@@ -234,9 +335,62 @@ def derive(topology: Topology) -> Derivation:
         linear=linear, states=states, inputs=tuple(i.name for i in known),
         estimated=tuple(i.name for i in estimated), outputs=tuple(top.measured),
         A=A, B=B, C=C, D=D, numerators=numerators, denominator=denominator,
-        state_units=state_units, symbolic_note=note)
+        state_units=state_units, symbolic_note=note, output_expressions=output_expressions,
+        output_rows=output_rows)
     _check_state_space_units(derivation)
     return derivation
+
+
+def _solve_linear(equations, rows, unknowns) -> dict:
+    """``unknowns`` from ``equations[rows] = 0``, which are linear in them."""
+    if not rows:
+        return {}
+    system = sp.Matrix([equations[i] for i in rows])
+    gain = system.jacobian(unknowns)
+    value = gain.LUsolve(-system.xreplace({x: 0 for x in unknowns}))
+    return dict(zip(unknowns, value))
+
+
+def _signal(top, solution, output_expressions, name):
+    """A measured coordinate or output in the independent coordinates and velocities."""
+    if name in output_expressions:
+        return output_expressions[name]
+    symbol = top.coordinate(name).symbol
+    return solution.get(symbol, symbol)
+
+
+def _measurement_matrices(expressions, states, known, at_rest):
+    """``(C, D)``: the measured ``expressions`` linearised about the origin, ``C`` over
+    ``states`` and ``D`` over the ``known`` inputs (general: an expression with an
+    input in it is feedthrough, though a topology's outputs never have one)."""
+    y = sp.Matrix(expressions)
+    C = y.jacobian(states).xreplace(at_rest) if states else sp.zeros(len(expressions), 0)
+    D = y.jacobian(known).xreplace(at_rest) if known else sp.zeros(len(expressions), 0)
+    return C.applyfunc(sp.expand), D.applyfunc(sp.expand)
+
+
+def _check_outputs(top, expressions, states, at_rest, linear):
+    """Each ``[outputs]`` entry, in the independent coordinates, must vanish at the
+    origin, have a nonzero linearisation there, and be linear if the model is."""
+    for name, e in expressions.items():
+        key = f"outputs.{name}.value"
+        text = top.output(name).text
+        rest = sp.simplify(e.xreplace(at_rest))
+        if rest != 0:
+            raise TopologyError(top.path, key, f"{text} is {rest} at the origin, not 0: "
+                                "write the output about the equilibrium (the observers "
+                                "read y = C x)")
+        gradient = sp.Matrix([e]).jacobian(states)
+        if all(sp.simplify(g.xreplace(at_rest)) == 0 for g in gradient):
+            raise TopologyError(top.path, key, f"{text} has a zero linearisation about the "
+                                "origin: its sensor tells the observers nothing")
+        moving = sorted(str(x) for x in gradient.free_symbols & set(states))
+        if linear and moving:
+            raise TopologyError(top.path, key, f"{text} is nonlinear in {', '.join(moving)}, "
+                                "but the model is linear (exact): the observers would read "
+                                "only its linearisation about the origin; write that (a "
+                                "nonlinear sensor is accepted in a nonlinear model, which is "
+                                "linearised about the origin as a whole)")
 
 
 def _lagrange_equation(top, lagrangian, coordinate):
@@ -331,16 +485,102 @@ def _symbolic_note(mass, damping, stiffness) -> str | None:
             f"and stiffness matrices")
 
 
-def _check_mass(top, mass):
+def _massless_coordinates(top, mass, damping, stiffness, forcing) -> tuple:
+    """Indices of the independent coordinates with no inertia (a zero row and column
+    of the mass matrix). :mod:`rfsea_gen.model` eliminates those without damping
+    by static condensation and keeps those with damping as first-order states
+    (:func:`damped_massless`); refused when neither is exact or possible here."""
+    n = mass.shape[0]
+    massless = tuple(i for i in range(n)
+                     if all(mass[i, j] == 0 and mass[j, i] == 0 for j in range(n)))
+    damped = damped_massless(damping, massless)
+    for i in massless:
+        name = top.independent[i]
+        if i in damped:
+            _check_first_order(top, damping, i, damped)
+            continue
+        for j, u in enumerate(top.inputs):
+            if forcing[i, j] != 0:
+                raise TopologyError(top.path, f"inputs.{u.name}.acts_on", f"{u.name} acts on "
+                                    f"{name}, which has no inertia: its position would follow "
+                                    f"{u.name} instantly, which this version does not model; "
+                                    f"give {name} an inertia, a damper, or let {u.name} act "
+                                    "on a coordinate that has one")
+    _check_regular(top, stiffness, [i for i in massless if i not in damped], "energy.potential",
+                   "has no inertia and no stiffness of its own that holds it (its stiffness "
+                   "block is singular): it is undetermined; give it an inertia or a spring")
+    _check_regular(top, damping, list(damped), "energy.dissipation",
+                   "has no inertia and its damping block is singular: part of it has no "
+                   "rate of its own; give it an inertia or a damper of its own")
+    return massless
+
+
+def damped_massless(damping, massless) -> tuple:
+    """The ``massless`` coordinates (indices) with damping on them (a nonzero row or
+    column of the damping matrix): first-order states, ``C_0. q' + K_0. q = F_0 u``."""
+    n = damping.shape[0]
+    return tuple(i for i in massless
+                 if any(damping[i, j] != 0 or damping[j, i] != 0 for j in range(n)))
+
+
+def _check_first_order(top, damping, i, damped):
+    """A damped massless coordinate needs a damper of its own (``C_00 != 0``): with
+    only a coupling to others its equation would give their accelerations, and its
+    elimination would need their accelerations and the inputs' rates."""
+    if damping[i, i] != 0:
+        return
+    name = top.independent[i]
+    others = [top.independent[j] for j in range(damping.shape[0])
+              if j != i and (damping[i, j] != 0 or damping[j, i] != 0)]
+    raise TopologyError(top.path, "energy.dissipation", f"{name} has no inertia and no "
+                        f"damping of its own, but damping couples it to ({', '.join(others)}): "
+                        f"its equation has no rate of {name}, and eliminating it would need "
+                        "their accelerations and the inputs' rates; give it an inertia or a "
+                        "damper of its own")
+
+
+def _check_regular(top, matrix, index, key, problem):
+    """Refuse when the block ``matrix[index, index]`` is singular at the file's values."""
+    if not index:
+        return
+    block = np.array(matrix.extract(index, index).xreplace(top.values), dtype=float)
+    singular = np.linalg.svd(block, compute_uv=False)
+    if singular.min() <= 1e-12 * max(singular.max(), 1e-300):
+        names = ", ".join(top.independent[i] for i in index)
+        raise TopologyError(top.path, key, f"({names}) {problem}")
+
+
+def _massless_note(top, massless, damped=()) -> str | None:
+    """The note of a derivation with massless coordinates (None without any)."""
+    if not massless:
+        return None
+    condensed = ", ".join(top.independent[i] for i in massless if i not in damped)
+    first = ", ".join(top.independent[i] for i in damped)
+    parts = []
+    if condensed:
+        parts.append(f"({condensed}) has no inertia: eliminated by static condensation (it "
+                     "follows the other coordinates through its springs)")
+    if first:
+        parts.append(f"({first}) has no inertia but damping: a first-order state (its "
+                     "position, without a velocity)")
+    return ("; ".join(parts) + "; the symbolic state space is not formed, it is computed "
+            "numerically from the condensed model")
+
+
+def _check_mass(top, mass, massless=()):
+    # with massless coordinates, the condensed model's mass matrix (of the
+    # others) is what must be positive definite
+    kept = [i for i in range(mass.shape[0]) if i not in massless]
+    mass = mass.extract(kept, kept)
     small = mass.shape[0] <= SYMBOLIC_LIMIT and expansion_bound(mass) <= SYMBOLIC_BUDGET
     det = mass.det(method="berkowitz") if small else None
-    if det is not None and sp.expand(det) == 0:
+    if not kept or (det is not None and sp.expand(det) == 0):
         raise TopologyError(top.path, "energy.kinetic", "the mass matrix of the independent "
                             "coordinates is singular for every parameter value")
     numeric = np.array(mass.xreplace(top.values), dtype=float)
     eig = np.linalg.eigvalsh((numeric + numeric.T) / 2)
     if eig.min() <= 1e-12 * max(eig.max(), 1e-300):
-        names = ", ".join(top.independent)
+        names = ", ".join(top.independent[i] for i in kept)
         raise TopologyError(top.path, "energy.kinetic", "the mass matrix of "
                             f"({names}) is not positive definite at the parameter values "
                             f"(eigenvalues {', '.join(f'{e:.3g}' for e in eig)})")

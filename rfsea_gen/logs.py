@@ -299,13 +299,13 @@ def cell_number(path, where, column, cell: str, missing: bool = False) -> float:
 
 def log_for(actuator, path) -> Log:
     """Read the log of an actuator: ``t``, every known input and every measured
-    coordinate by the topology's names, in the topology's units and at its
-    observers' sample time (within :data:`SAMPLE_TIME_TOLERANCE`).
+    coordinate or output by the topology's names, in the topology's units and at
+    its observers' sample time (within :data:`SAMPLE_TIME_TOLERANCE`).
 
     A column named after the topology's estimated inputs or other coordinates
-    (a reference) has its unit checked too.
+    or outputs (a reference) has its unit checked too.
     """
     top, model = actuator.topology, actuator.model
-    units = {x.name: x.unit_text for x in (*top.coordinates, *top.inputs)}
+    units = {x.name: x.unit_text for x in (*top.coordinates, *top.outputs, *top.inputs)}
     return read_log(path, needed=(*model.inputs, *model.outputs),
                     sample_time=actuator.observers.kalman.sample_time, units=units)

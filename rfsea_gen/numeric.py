@@ -118,7 +118,7 @@ class Functions:
     kf_update: ca.Function    # (x, y) -> (x[k|k], estimate)
     kf_predict: ca.Function   # (x, u) -> x[k+1|k]
     kf_step: ca.Function      # (x, u, y) -> (x[k+1|k], estimate)
-    efo_step: ca.Function     # (xi, y) -> (xi[k+1], estimate)
+    efo_step: ca.Function | None   # (xi, y) -> (xi[k+1], estimate); None without an EFO
 
 
 def build_functions(d: Derivation, designs: Designs) -> Functions:
@@ -132,6 +132,9 @@ def build_functions(d: Derivation, designs: Designs) -> Functions:
     h = ca.Function("h", [x], [h_sym(x, values)], ["x"], ["y"])
     kf, efo = designs.kalman, designs.efo
     Ad, Bd, C, M = (ca.DM(a) for a in (kf.Ad, kf.Bd, kf.C, kf.M))
+    # the Kalman filter's state: the observer model's, which a reduction may
+    # have made smaller than the derivation's
+    x = ca.SX.sym("x", kf.Ad.shape[0])
     step = ca.Function("step", [x, u], [Ad @ x + Bd @ u], ["x", "u"], ["x_next"])
     n_e = len(d.estimated)
     xf = x + M @ (y - C @ x)
@@ -139,6 +142,8 @@ def build_functions(d: Derivation, designs: Designs) -> Functions:
     predict = ca.Function("kf_predict", [x, u], [Ad @ x + Bd @ u], ["x", "u"], ["x_next"])
     kf_step = ca.Function("kf_step", [x, u, y], [Ad @ xf + Bd @ u, xf[-n_e:]],
                           ["x", "u", "y"], ["x_next", "estimate"])
+    if efo is None:
+        return Functions(f, h, step, update, predict, kf_step, None)
     n_y, order = len(d.outputs), efo.order
     xi = ca.SX.sym("xi", n_y * order)
     blocks = [xi[j * order:(j + 1) * order] for j in range(n_y)]

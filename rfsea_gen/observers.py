@@ -1,7 +1,11 @@
 """External-force observers: the model-inverse EFO and the steady-state Kalman filter.
 
 Both are designed from a numeric :class:`~rfsea_gen.model.Model` and the
-topology's observer settings, for any topology.
+topology's observer settings, for any topology. The Kalman filter exists
+whenever the estimated inputs are detectable from the sensors: it is designed
+on the part of the model that reaches them (:func:`observer_model`). The EFO
+exists when its model inverse does; otherwise :func:`design` leaves it out
+with a note (``Designs.efo`` None), since the sensors, not a setting, decide it.
 
 EFO (the paper's (14)-(15))
     The reduced equations ``Z(s) q = F_k u_k + F_e u_e`` with
@@ -40,19 +44,21 @@ Kalman filter (the paper's (35)-(37))
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from math import comb
 
 import numpy as np
 import scipy.linalg as la
 
+from . import reduction
 from .model import Model
 from .errors import DesignError
 from .topology import ObserverSpec, Topology
 
 __all__ = [
     "KalmanDesign", "EFODesign", "Designs", "design", "design_kalman", "design_efo",
-    "zoh", "van_loan", "tustin", "POLE_MARGIN",
+    "zoh", "van_loan", "tustin", "POLE_MARGIN", "NoInverse", "inverse_operator",
+    "static_estimate_row", "observer_model",
 ]
 
 #: Observer poles must lie inside a circle of radius 1 - POLE_MARGIN: a pole
@@ -80,6 +86,14 @@ class KalmanDesign:
     M: np.ndarray          # filtered gain
     poles: np.ndarray      # eigenvalues of Ad (I - M C)
     W: np.ndarray | None = None   # continuous process-noise intensity that Qd discretises
+    #: the filter's states: the observer model's (the full model's, or fewer
+    #: when a reduction left some out, the estimated inputs always last),
+    #: their units, the map back to the full model's augmented state
+    #: (``x_full ~= basis @ x``) and one line per reduction step
+    states: tuple = ()
+    state_units: tuple = ()
+    basis: np.ndarray | None = None
+    notes: tuple = ()
 
     @property
     def predictor_gain(self) -> np.ndarray:
@@ -114,16 +128,44 @@ class EFODesign:
 
 @dataclass(frozen=True)
 class Designs:
-    """Both observers of one model."""
+    """The observers of one model: the Kalman filter always, the EFO when its
+    model inverse exists.
+
+    ``efo`` is None when the sensors do not determine the EFO's inverse (a
+    structural property of the topology, not a wrong setting); ``omitted``
+    then maps ``"efo"`` to the reason. ``notes`` has one line per thing left
+    out (the EFO, states of the Kalman filter's model), for the user.
+    ``static`` is the row ``c`` of the static estimate ``c @ y`` of the first
+    estimated input (the inverse model's ``s^0`` term: for a spring, the
+    spring force), None when the measured outputs do not determine it.
+    """
 
     model: Model
     spec: ObserverSpec
     kalman: KalmanDesign
-    efo: EFODesign
+    efo: EFODesign | None
+    notes: tuple = ()
+    omitted: dict = field(default_factory=dict)
+    static: np.ndarray | None = None
+
+    @property
+    def observers(self) -> tuple:
+        """The observers that exist, of ``("kf", "efo")``."""
+        return ("kf",) + ("efo",) * (self.efo is not None)
+
+    @property
+    def static_row(self) -> np.ndarray | None:
+        """The static estimate's row (see the class docstring)."""
+        return self.efo.static_row if self.efo is not None else self.static
 
 
 def design(topology: Topology, model: Model) -> Designs:
-    """Design both observers from a topology's ``[observer]`` section.
+    """Design the observers from a topology's ``[observer]`` section.
+
+    The Kalman filter is designed whenever the estimated inputs are
+    detectable, on the part of the model that reaches them
+    (:func:`observer_model`). The EFO is designed when its model inverse
+    exists; otherwise ``efo`` is None and a note says why.
 
     Raises
     ------
@@ -136,7 +178,41 @@ def design(topology: Topology, model: Model) -> Designs:
                             "the sample time, the sensors and the noise model")
     fail = _failer(topology)
     _check_sample_time(model, spec, fail)
-    return Designs(model, spec, design_kalman(model, spec, fail), design_efo(model, spec, fail))
+    kalman = design_kalman(model, spec, fail)
+    try:
+        operator = inverse_operator(model)
+    except NoInverse as why:
+        reason = why.message
+        static = static_estimate_row(model)
+        return Designs(model, spec, kalman, None, notes=kalman.notes + (f"no EFO: {reason}",),
+                       omitted={"efo": reason}, static=static)
+    efo = design_efo(model, spec, fail, operator)
+    return Designs(model, spec, kalman, efo, notes=kalman.notes, static=efo.static_row)
+
+
+def observer_model(model: Model, spec: ObserverSpec) -> reduction.StateSpace:
+    """The first-order model the Kalman filter is designed on: the reduction
+    the sample rate calls for (:func:`rfsea_gen.reduction.observer_state_space`),
+    then the part of it that reaches the estimated inputs
+    (:func:`rfsea_gen.reduction.observable_part`). A state that part counts
+    relative to a left-out one is named after the coordinate it equals, if
+    any (a spring deflection under a torque sensor alone)."""
+    ss = reduction.observer_state_space(model, spec)
+    return reduction.observable_part(ss, named=_coordinate_rows(model, ss))
+
+
+def _coordinate_rows(model: Model, ss) -> dict:
+    """Each coordinate and its velocity (``<name>_dot``) as a row over ``ss``'s
+    states (through its basis to the model's augmented state)."""
+    rows = {}
+    for name, row in zip(model.coordinates, model.embedding):
+        for suffix, velocity in (("", False), ("_dot", True)):
+            # (a velocity that reads a known input, through a first-order
+            # coordinate's rate, is no combination of states: None)
+            full = model.augmented_row(row, velocity)
+            if full is not None:
+                rows[name + suffix] = full @ ss.basis
+    return rows
 
 
 def _failer(topology):
@@ -146,13 +222,19 @@ def _failer(topology):
 
 
 def _check_sample_time(model, spec, fail):
-    n = model.n_dof
-    eig = np.linalg.eigvals(model.A[: 2 * n, : 2 * n])
-    fastest = float(np.max(np.abs(eig)))
+    # the observers are designed on the reduced model, whose modes above the
+    # cut-off are residualised: only a mode the reduction keeps can be too fast
+    # (with the automatic cut-off, a quarter of the sample rate, none is)
+    reduced = reduction.observer_state_space(model, spec)
+    eig = np.linalg.eigvals(reduced.A)
+    fastest = float(np.max(np.abs(eig), initial=0.0))
     if fastest * spec.sample_time >= np.pi / 2:
-        fail("observer.sample_time", f"{spec.sample_time:g} s is too slow for the model's "
-                                     f"fastest mode ({fastest / (2 * np.pi):.4g} Hz): sample at "
-                                     f"least {4 * fastest / (2 * np.pi):.4g} Hz")
+        hz, limit = fastest / (2 * np.pi), reduction.AUTO_FRACTION / spec.sample_time
+        fail("observer.reduce_above_hz", f"{spec.reduce_above_hz:g} Hz keeps the mode at "
+                                         f"{hz:.4g} Hz, too fast for the sample time "
+                                         f"{spec.sample_time:g} s: give at most {limit:.4g} Hz "
+                                         f"(or leave the key out), or sample at least "
+                                         f"{4 * hz:.4g} Hz")
 
 
 # --------------------------------------------------------------------------- discretisation
@@ -207,11 +289,21 @@ def _bounded(X, key, fail):
     return X
 
 
-def _covariances(model: Model, spec: ObserverSpec, fail):
+def _covariances(model, spec: ObserverSpec, fail):
+    """``(W, R)`` of an observer model (a :class:`~rfsea_gen.reduction.StateSpace`
+    or a :class:`Model`). An explicit ``process`` intensity may be written for
+    the observer model's states or for the full model's (it is then carried
+    to the reduced states as the inputs are:
+    :func:`rfsea_gen.reduction.reduced_process_noise`)."""
     n_x = model.A.shape[0]
+    basis = getattr(model, "basis", None)
     with np.errstate(over="ignore", invalid="ignore"):   # refused by _bounded instead
         if spec.process is not None:
             W = np.array(spec.process)
+            if basis is not None and W.shape == (basis.shape[0],) * 2 != (n_x, n_x):
+                # carried to the reduced states as the inputs are (the reduction's
+                # left inverse, not the basis's pseudo-inverse)
+                W = reduction.reduced_process_noise(model, W)
             if W.shape != (n_x, n_x):
                 fail("observer.noise.process", f"must be {n_x}x{n_x} (the states "
                                                f"{', '.join(model.states)})")
@@ -259,13 +351,17 @@ def _undetectable_mode(Ad, C, states):
     estimated inputs acting on the same coordinate.
     """
     n = Ad.shape[0]
+    # balanced states: a deflection in metres beside a force in newtons would
+    # otherwise make a weakly but truly visible direction look invisible
+    scale = reduction._state_scales(Ad - np.eye(n), C)
+    Ad, C = Ad * scale[None, :] / scale[:, None], C * scale[None, :]
     for lam in np.linalg.eigvals(Ad):
         if abs(lam) < 1 - 1e-9:
             continue
         pbh = np.vstack([lam * np.eye(n) - Ad, C])
         _, s, vh = np.linalg.svd(pbh)
         if s[-1] <= 1e-9 * s[0]:
-            direction = _combination(vh[-1].conj(), states)
+            direction = _combination(scale * vh[-1].conj(), states)
             return f"the mode at z = {lam.real:.6g}{lam.imag:+.3g}j, in the direction {direction},"
     return None
 
@@ -293,13 +389,20 @@ def _combination(v, states, tiny=1e-6) -> str:
 
 
 def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
-    """Steady-state Kalman filter for the augmented model at ``spec.sample_time``."""
+    """Steady-state Kalman filter at ``spec.sample_time``, designed on
+    :func:`observer_model` (the augmented model, less what does not reach
+    the estimated inputs)."""
     T = spec.sample_time
-    Ad, Bd = zoh(model.A, model.B, T)
-    W, R = _covariances(model, spec, fail)
-    Qd = van_loan(model.A, W, T)
-    C = model.C
-    mode = _undetectable_mode(Ad, C, model.states)
+    try:
+        ss = observer_model(model, spec)
+    except reduction.UndetectableError as err:
+        fail("model.measured", f"the model is not detectable from "
+                               f"({', '.join(model.outputs)}): {err}")
+    Ad, Bd = zoh(ss.A, ss.B, T)
+    W, R = _covariances(ss, spec, fail)
+    Qd = van_loan(ss.A, W, T)
+    C = ss.C
+    mode = _undetectable_mode(Ad, C, ss.states)
     if mode:
         fail("model.measured", f"the model is not detectable from ({', '.join(model.outputs)}): "
                                f"{mode} is invisible to them")
@@ -318,8 +421,23 @@ def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
     poles = np.linalg.eigvals(closed)
     radius = float(np.max(np.abs(poles)))
     if radius >= 1 - POLE_MARGIN:
-        fail("observer.noise", _slow_pole(Ad, closed, P, model.states, T))
-    return KalmanDesign(T, Ad, Bd, C, Qd, R, P, M, poles, W=W)
+        fail("observer.noise", _slow_pole(Ad, closed, P, ss.states, T))
+    return KalmanDesign(T, Ad, Bd, C, Qd, R, P, M, poles, W=W, states=tuple(ss.states),
+                        state_units=tuple(ss.state_units), basis=ss.basis,
+                        notes=tuple(ss.notes) + _feedthrough_note(ss))
+
+
+def _feedthrough_note(ss) -> tuple:
+    """A note when the observer model feeds known inputs through to the outputs
+    (a residualised fast mode's quasi-static response): the generated filter
+    predicts ``y = C x`` and leaves that term out, so say how large it is."""
+    D = np.asarray(ss.D, dtype=float)
+    if not D.size or not np.any(D):
+        return ()
+    i, j = np.unravel_index(int(np.argmax(np.abs(D))), D.shape)
+    return (f"the filter leaves out the feedthrough of ({', '.join(ss.inputs)}) into "
+            f"({', '.join(ss.outputs)}) that the reduction makes: at most {abs(D[i, j]):.3g} "
+            f"of {ss.outputs[i]} per unit of {ss.inputs[j]}",)
 
 
 def _slow_pole(Ad, closed, P, states, T) -> str:
@@ -361,24 +479,120 @@ def _left_annihilator(F_known, n):
     return u[:, rank:].T
 
 
-def _inverse_operator(model: Model, fail):
-    """Coefficients of u_e = sum_k P_k s^k y, k = 0, 1, 2."""
+class NoInverse(Exception):
+    """The EFO's model inverse does not exist for these sensors (a structural
+    property of the topology): ``key`` and ``message`` say why."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(message)
+        self.key, self.message = key, message
+
+
+def _measured_coordinates(model: Model) -> np.ndarray | None:
+    """``Cq`` with ``y = Cq q`` (the measured outputs from the independent
+    coordinates), None when an output is not a plain coordinate."""
+    matrix = getattr(model, "measured_coordinates_matrix", None)
+    if matrix is not None or hasattr(model, "measured_coordinates_matrix"):
+        return matrix
+    if not all(name in model.coordinates for name in model.outputs):
+        return None
+    return model.embedding[[model.coordinates.index(name) for name in model.outputs]]
+
+
+def _position_outputs(model: Model) -> np.ndarray | None:
+    """``Cq`` with ``y = Cq q`` when every output is a combination of the
+    coordinates alone (an ``[outputs]`` torque sensor ``k*(q_g - q_l)``), else
+    None (a velocity or feedthrough term)."""
+    n = model.n_dof
+    C = np.asarray(model.C, dtype=float)
+    if C.shape[1] != 2 * n + len(model.estimated) or np.any(C[:, n:]) or np.any(model.D):
+        return None
+    return C[:, :n]
+
+
+def _estimated_equation(model: Model) -> np.ndarray:
+    """``T`` with ``u_e = T (M q'' + C q' + K q)``: the equations free of the known
+    inputs, solved for the estimated ones (raises :class:`NoInverse`)."""
     known = [model.all_inputs.index(n) for n in model.inputs]
     estimated = [model.all_inputs.index(n) for n in model.estimated]
-    n = model.n_dof
-    W = _left_annihilator(model.forcing[:, known], n)
+    W = _left_annihilator(model.forcing[:, known], model.n_dof)
     WF = W @ model.forcing[:, estimated]
     if WF.size == 0 or np.linalg.matrix_rank(WF) < len(estimated):
-        fail("inputs", "the EFO needs an equation that contains the estimated inputs but "
-                       "not the known ones; this topology has none")
-    T = np.linalg.pinv(WF) @ W
-    rows = [model.coordinates.index(name) for name in model.outputs]
-    Cq = model.embedding[rows]
-    if np.linalg.matrix_rank(Cq) < n:
-        fail("model.measured", "the EFO needs the measured coordinates to determine "
-                               f"({', '.join(model.states[:n])}); they do not")
-    Cq_inv = np.linalg.pinv(Cq)
-    return np.array([T @ K @ Cq_inv for K in (model.stiffness, model.damping, model.mass)])
+        raise NoInverse("inputs", "the EFO needs an equation that contains the estimated "
+                                  "inputs but not the known ones; this topology has none")
+    return np.linalg.pinv(WF) @ W
+
+
+#: What the inverse model's s^0, s^1, s^2 terms need of the coordinates.
+_DERIVATIVES = ("positions", "velocities", "accelerations")
+
+
+def _through_outputs(rows: np.ndarray, Cq: np.ndarray, what: str, model: Model) -> np.ndarray:
+    """``P`` with ``P @ Cq == rows`` (the combinations ``rows @ q`` read from the
+    measured outputs), or :class:`NoInverse` naming the combination they miss."""
+    P = rows @ np.linalg.pinv(Cq)
+    missing = rows - P @ Cq
+    scale = max(float(np.abs(rows).max(initial=0.0)), 1e-300)
+    if np.abs(missing).max(initial=0.0) > 1e-9 * scale:
+        k = int(np.argmax(np.abs(missing).max(axis=1)))
+        coordinates = model.states[: model.n_dof]
+        raise NoInverse("model.measured", f"the EFO needs the {what} of "
+                                          f"{_combination(rows[k], coordinates)}, which the "
+                                          f"measured outputs ({', '.join(model.outputs)}) do "
+                                          "not determine")
+    return P
+
+
+def inverse_operator(model: Model) -> np.ndarray:
+    """Coefficients ``P_k`` of ``u_e = sum_k P_k s^k y``, k = 0, 1, 2.
+
+    The inverse exists when each of ``T K``, ``T C``, ``T M`` (``u_e = T Z(s)
+    q``) is a combination of the measured outputs' rows ``Cq``: the measured
+    coordinates need not determine every coordinate, only what the inverse
+    model reads of them.
+
+    Raises
+    ------
+    NoInverse
+        When the topology has no equation free of the known inputs, an output
+        is not a plain coordinate, or the outputs miss a combination the
+        inverse needs.
+    """
+    T = _estimated_equation(model)
+    Cq = _measured_coordinates(model)
+    if Cq is None:
+        raise NoInverse("model.measured", "the EFO needs plain coordinates as outputs; "
+                                          f"({', '.join(model.outputs)}) are not all coordinates")
+    operator = np.array([_through_outputs(T @ K, Cq, what, model) for K, what in
+                         zip((model.stiffness, model.damping, model.mass), _DERIVATIVES)])
+    if not np.any(operator):
+        raise NoInverse("model.measured", "the measured coordinates carry no information "
+                                          "about the estimated inputs")
+    return operator
+
+
+def _inverse_operator(model: Model, fail):
+    """:func:`inverse_operator`, its refusal as ``fail``'s error."""
+    try:
+        return inverse_operator(model)
+    except NoInverse as why:
+        fail(why.key, why.message)
+
+
+def static_estimate_row(model: Model) -> np.ndarray | None:
+    """The static estimate's row without an EFO: ``c`` with ``c @ y = (T K q)[0]``,
+    the inverse model's ``s^0`` term, when the measured outputs determine it
+    (a torque sensor alone gives the spring force), else None."""
+    try:
+        T = _estimated_equation(model)
+        Cq = _measured_coordinates(model)
+        if Cq is None:
+            Cq = _position_outputs(model)
+        if Cq is None:
+            return None
+        return _through_outputs((T @ model.stiffness)[:1], Cq, _DERIVATIVES[0], model)[0]
+    except NoInverse:
+        return None
 
 
 def _q_filter(order, wc):
@@ -394,9 +608,15 @@ def _q_filter(order, wc):
     return A, b, C, D
 
 
-def design_efo(model: Model, spec: ObserverSpec, fail) -> EFODesign:
-    """Model-inverse EFO, Q-filtered and discretised by Tustin."""
-    operator = _inverse_operator(model, fail)
+def design_efo(model: Model, spec: ObserverSpec, fail, operator=None) -> EFODesign:
+    """Model-inverse EFO, Q-filtered and discretised by Tustin.
+
+    ``operator`` is :func:`inverse_operator`'s (computed here when None; its
+    refusal is then ``fail``'s error). A Q filter or cut-off the inverse
+    cannot have is always refused: those are the file's settings.
+    """
+    if operator is None:
+        operator = _inverse_operator(model, fail)
     if not np.any(operator):
         fail("model.measured", "the measured coordinates carry no information about the "
                                "estimated inputs")

@@ -228,7 +228,7 @@ class Predictor:
                                                        *self.outputs)])
         spec = top.observer
         if spec.process is not None:  # the plant's block of the augmented model's
-            n = 2 * derivation.mass.shape[0]
+            n = numeric_model(derivation).n_plant_states
             spec = dataclasses.replace(spec, process=tuple(tuple(row[:n])
                                                            for row in spec.process[:n]))
         elif not any(spec.input_noise.get(u, 0.0) > 0 for u in self.inputs):
@@ -255,7 +255,7 @@ class Predictor:
             def fail(key, message):
                 raise DesignError(self.derivation.topology.path, key, message)
         A, B, _ = m.plant_state_space()
-        n = 2 * m.n_dof
+        n = m.n_plant_states
         known = [m.all_inputs.index(u) for u in m.inputs]
         plant = dataclasses.replace(m, A=A, B=B[:, known], C=m.C[:, :n], states=m.states[:n],
                                     estimated=())

@@ -11,10 +11,12 @@ Inputs
     controller must drive is refused (:func:`plant_io` with ``actuated``).
 
 Outputs
-    The observers' model's measured coordinates, in its order, read from the
-    plant's coordinates, whatever the plant's own ``measured`` list says:
-    ``y = C_y x`` with ``x = [q; q']``. A plant without one of them is refused
-    before anything is integrated.
+    The observers' model's measured signals, in its order, read from the
+    plant's coordinates or its ``[outputs]`` (sensors on expressions, which
+    may read velocities) by name, whatever the plant's own ``measured`` list
+    says: ``y = C_y x`` with ``x = [q; q']`` (:meth:`Model.signal_row
+    <rfsea_gen.model.Model.signal_row>`). A plant without one of them is
+    refused before anything is integrated.
 
 Sensors
     The encoders are quantised to the observers' sensor steps
@@ -50,17 +52,19 @@ from .lti import recurse
 from .model import Model
 from .observers import Designs, zoh
 
-__all__ = ["SampledPlant", "plant_io", "sensor_steps", "quantise", "plant_discretisation",
-           "FORCE_HOLDS", "Discretisation", "sample_states", "simulate_log"]
+__all__ = ["SampledPlant", "plant_io", "measurement_matrix", "sensor_steps", "quantise",
+           "plant_discretisation", "FORCE_HOLDS", "Discretisation", "sample_states",
+           "simulate_log"]
 
 
 @dataclass(frozen=True)
 class SampledPlant:
-    """``x' = A x + b_tau tau + b_F F``, ``y = C_y x`` with ``x = [q; q']``.
+    """``x' = A x + b_tau tau + b_F F``, ``y = C_y x`` with ``x = [q; q']`` (the
+    plant's states: ``[q; q_r']`` with first-order coordinates).
 
     ``b_tau`` is the column of the plant's first known input (zero without
     one), ``b_F`` that of its first estimated input; ``C_y`` reads the
-    observers' model's measured coordinates. ``atol`` is the absolute
+    observers' model's measured coordinates and outputs. ``atol`` is the absolute
     tolerance of :meth:`advance` for each state.
     """
 
@@ -77,7 +81,7 @@ class SampledPlant:
         return int(np.sum(np.abs(np.linalg.eigvals(self.A)) < 1e-9))
 
     def measure(self, x: np.ndarray) -> np.ndarray:
-        """The measured coordinates ``y`` of a state, or of states one per row."""
+        """The measured signals ``y`` of a state, or of states one per row."""
         return x @ self.C_y.T
 
     def coordinates(self, x: np.ndarray) -> np.ndarray:
@@ -108,8 +112,9 @@ def plant_io(plant: Model, observer_model: Model, actuated: bool = False) -> Sam
         known input for a controller to drive.
     DesignError
         At the plant's file, key ``inputs``: the plant has no estimated input
-        for the external force; key ``coordinates``: the plant has no
-        coordinate of that name to measure.
+        for the external force; key ``coordinates`` (``outputs``): the plant
+        has no coordinate (no ``[outputs]`` entry) of a name ``observer_model``
+        measures as a coordinate (as an output).
     """
     if actuated and not plant.inputs:
         raise ControlError(plant.path, "inputs", f"the plant {plant.name} has no known input "
@@ -117,23 +122,59 @@ def plant_io(plant: Model, observer_model: Model, actuated: bool = False) -> Sam
     if not plant.estimated:
         raise DesignError(plant.path, "inputs", f"the plant {plant.name} has no estimated "
                           "input for the external force to drive")
-    missing = [name for name in observer_model.outputs if name not in plant.coordinates]
-    if missing:
-        raise DesignError(plant.path, "coordinates", f"the plant {plant.name} has no "
-                          f"coordinate {missing[0]} to measure")
     A, B, _ = plant.plant_state_space()
     b_tau = (B[:, plant.all_inputs.index(plant.inputs[0])] if plant.inputs
              else np.zeros(len(A)))
     b_F = B[:, plant.all_inputs.index(plant.estimated[0])]
-    Cq = plant.embedding[[plant.coordinates.index(name) for name in observer_model.outputs]]
-    scale = np.maximum(np.abs(plant.embedding).max(axis=0), 1e-300)
     return SampledPlant(model=plant, A=A, b_tau=b_tau, b_F=b_F,
-                        C_y=np.hstack([Cq, np.zeros_like(Cq)]),
-                        atol=np.concatenate([1e-14 / scale, 1e-12 / scale]))
+                        C_y=measurement_matrix(plant, observer_model.outputs, observer_model),
+                        atol=_tolerances(plant))
+
+
+def _tolerances(plant: Model) -> np.ndarray:
+    """The absolute tolerance of each plant state: 1e-14 of a position's scale
+    (its largest share of a coordinate), 1e-12 of it for its velocity state
+    (first-order coordinates have none)."""
+    scale = np.maximum(np.abs(plant.embedding).max(axis=0), 1e-300)
+    rates = plant.rate_rows()[:, plant.n_dof:plant.n_plant_states]
+    # each velocity state is the rate of the coordinate whose row of `rates` it is
+    velocity_scale = scale[np.argmax(np.abs(rates), axis=0)] if rates.size else scale[:0]
+    return np.concatenate([1e-14 / scale, 1e-12 / velocity_scale])
+
+
+def measurement_matrix(plant: Model, names, reader: Model | None = None) -> np.ndarray:
+    """``C_y`` over the plant's ``[q; q']`` reading the signals ``names`` (its
+    coordinates or ``[outputs]`` entries), one row each.
+
+    Raises
+    ------
+    DesignError
+        At the plant's file, naming the first signal the plant has neither as a
+        coordinate nor as an output: key ``coordinates`` when ``reader`` (the
+        model whose sensors these are; default the plant) has it as a
+        coordinate, ``outputs`` otherwise.
+    """
+    rows = [plant.signal_row(name) for name in names]
+    through = [name for name in names if name in plant.output_feedthrough]
+    if through:
+        raise DesignError(plant.path, f"outputs.{through[0]}", f"reads the rate of a "
+                          f"first-order coordinate ({', '.join(plant.first_order)}), which "
+                          "follows the inputs instantly: a plant simulation cannot read it "
+                          "from its state; measure a position or a velocity with inertia")
+    missing = [name for name, row in zip(names, rows) if row is None]
+    if missing:
+        name = missing[0]
+        if name in (reader or plant).coordinates:
+            raise DesignError(plant.path, "coordinates", f"the plant {plant.name} has no "
+                              f"coordinate {name} to measure")
+        raise DesignError(plant.path, "outputs", f"the plant {plant.name} has no output "
+                          f"{name} to measure (declare it in its [outputs], or as a "
+                          "coordinate)")
+    return np.array(rows, dtype=float).reshape(len(names), plant.n_plant_states)
 
 
 def sensor_steps(designs: Designs) -> np.ndarray:
-    """The quantisation step of each measured coordinate of the observers' model."""
+    """The quantisation step of each measured coordinate or output of the observers' model."""
     return np.array([designs.spec.sensor_steps[name] for name in designs.model.outputs])
 
 
@@ -244,8 +285,8 @@ def simulate_log(model: Model, t, inputs: dict, steps: dict, input_noise: dict |
     sample with the inputs held (zero-order hold); an input not in
     ``inputs`` is zero. ``input_noise`` maps known inputs to the intensity
     (unit^2 s) of white noise added to what the plant gets but not to what
-    is logged; ``steps`` maps each measured coordinate to its encoder step
-    (the logged value is rounded to it).
+    is logged; ``steps`` maps each measured coordinate or output to its
+    sensor's step (the logged value is rounded to it).
     """
     from scipy import signal
 
@@ -253,7 +294,7 @@ def simulate_log(model: Model, t, inputs: dict, steps: dict, input_noise: dict |
 
     t = np.asarray(t, dtype=float)
     T = float(t[1] - t[0])
-    A, B, C = model.plant_state_space()
+    A, B, _ = model.plant_state_space()
     rng = np.random.default_rng(seed)
     drive = np.zeros((t.size, B.shape[1]))
     for name, values in inputs.items():
@@ -262,8 +303,8 @@ def simulate_log(model: Model, t, inputs: dict, steps: dict, input_noise: dict |
         drive[:, model.all_inputs.index(name)] += (np.sqrt(intensity / T)
                                                    * rng.standard_normal(t.size))
     Ad, Bd = zoh(A, B, T)
-    rows = [model.coordinates.index(name) for name in model.outputs]
-    _, y, _ = signal.dlsim((Ad, Bd, C[rows], np.zeros((len(rows), B.shape[1])), T), drive)
+    C_y = measurement_matrix(model, model.outputs)
+    _, y, _ = signal.dlsim((Ad, Bd, C_y, np.zeros((len(C_y), B.shape[1])), T), drive)
     columns = {name: np.asarray(values, dtype=float) for name, values in inputs.items()}
     y = quantise(y, np.array([steps[name] for name in model.outputs]))
     columns.update({name: y[:, j] for j, name in enumerate(model.outputs)})

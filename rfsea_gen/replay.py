@@ -94,7 +94,8 @@ class ObserverReplay:
 class Replay:
     """The generated observers over a log (see the module docstring).
 
-    ``observers`` maps ``"kf"`` and ``"efo"`` to an :class:`ObserverReplay`;
+    ``observers`` maps ``"kf"`` and ``"efo"`` (when the module has an EFO) to an
+    :class:`ObserverReplay`;
     ``status_bits`` the module's status names to their bits; ``reference``
     names the reference column (None without one) and ``reference_values``
     holds it.
@@ -165,24 +166,30 @@ def replay(actuator, log: Log, reference: str | None = None, progress=None) -> R
         raise DataError(log.path, f"column {reference}", "has no finite sample to compare "
                         "the estimates with")
     states = [list(module.STATES).index(e) for e in module.ESTIMATED]
-    kf, efo = module.KalmanFilter(), module.ExternalForceObserver()
+    # the observers the module has (no EFO when the sensors do not allow its inverse)
+    present = [name for name in OBSERVERS if name in getattr(module, "OBSERVERS", OBSERVERS)]
+    kf = module.KalmanFilter()
+    efo = module.ExternalForceObserver() if "efo" in present else None
     n, n_e = log.t.size, len(states)
-    est = {"kf": np.empty((n, n_e)), "efo": np.empty((n, n_e))}
-    status = {"kf": np.zeros(n, dtype=int), "efo": np.zeros(n, dtype=int)}
+    est = {name: np.empty((n, n_e)) for name in present}
+    status = {name: np.zeros(n, dtype=int) for name in present}
     rows_u, rows_y = u.tolist(), y.tolist()
     for chunk in chunked(n, progress, f"replay {actuator.name}"):
         for k in chunk:
-            kf.status = efo.status = 0   # per-sample flags; no effect on the estimates
+            kf.status = 0   # per-sample flags; no effect on the estimates
             kf.update(*rows_y[k])
             est["kf"][k] = kf.x[states]
             kf.predict(*rows_u[k])
-            efo.step(*rows_y[k])
-            est["efo"][k] = efo.estimate
-            status["kf"][k], status["efo"][k] = kf.status, efo.status
+            status["kf"][k] = kf.status
+            if efo is not None:
+                efo.status = 0
+                efo.step(*rows_y[k])
+                est["efo"][k] = efo.estimate
+                status["efo"][k] = efo.status
     _check_finite(log, est)
     first = module.ESTIMATED[0]
     observers = {}
-    for name in OBSERVERS:
+    for name in present:
         estimates = {e: est[name][:, j].copy() for j, e in enumerate(module.ESTIMATED)}
         errors = (None if ref is None else
                   error_figures(estimates[first], ref, log.sample_time))

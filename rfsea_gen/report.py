@@ -128,8 +128,11 @@ def _given_text(value, unit) -> str:
     return unit if value is None else f"{value:g} {unit}"
 
 
-def _derivation_section(d: Derivation) -> Section:
+def _derivation_section(d: Derivation, model=None) -> Section:
     top = d.topology
+    # the numeric model's states: without the condensed massless coordinates,
+    # and without a velocity for a first-order one
+    states = model.states if model is not None else d.states
     s = Section("2. Derivation")
     s.text("Lagrangian with multipliers, and Lagrange's equations "
            "d/dt dL/dq' - dL/dq + dD/dq' = Q for every coordinate:")
@@ -149,7 +152,7 @@ def _derivation_section(d: Derivation) -> Section:
         s.math((e, 0), tag=top.coordinate(name).symbol)
     s.text("Second-order model M q'' + C q' + K q = F u (u: all inputs):")
     s.math((_M, d.mass), (_C, d.damping), (_K, d.stiffness), (_F, d.forcing))
-    s.text(f"Augmented state x = [{', '.join(d.states)}], input u = [{', '.join(d.inputs)}], "
+    s.text(f"Augmented state x = [{', '.join(states)}], input u = [{', '.join(d.inputs)}], "
            f"output y = [{', '.join(d.outputs)}]"
            + ("; the model is linear, so this is exact." if d.linear
               else "; linearised about the origin."))
@@ -157,7 +160,8 @@ def _derivation_section(d: Derivation) -> Section:
         s.math((_A, d.A))
         s.math((_B, d.B), (_C, d.C))
     else:
-        s.text("The model is too large for a symbolic state space; it is formed numerically.")
+        s.text(d.symbolic_note if d.symbolic_note else
+               "The model is too large for a symbolic state space; it is formed numerically.")
     if d.numerators is not None:
         s.text(f"Transfer matrix from [{', '.join(d.all_inputs)}] to "
                f"[{', '.join(d.coordinates)}], over the common denominator:")
@@ -211,11 +215,17 @@ def _observer_section(designs) -> Section:
            + ", ".join(f"{k}: {v:g}/s" for k, v in spec.random_walk.items()) + ".")
     s.text("Kalman filter, filtered (current-estimate) gain L = P C' (C P C' + R)^-1; "
            "the predictor gain is Ad L.")
+    for note in kf.notes:   # what the Kalman filter's model leaves out, and why
+        s.text(f"The Kalman filter's model: {note}.")
     s.table(["state"] + list(designs.model.outputs),
             [(name, *(f"{v:.6g}" for v in row)) for name, row in
-             zip(designs.model.states, kf.M)])
+             zip(kf.states or designs.model.states, kf.M)])
     s.text("KF error-dynamics poles |z|: "
            + ", ".join(f"{abs(p):.4f}" for p in sorted(kf.poles, key=abs, reverse=True)))
+    if efo is None:
+        s.text(f"No EFO for these sensors: {designs.omitted['efo']}. Only the Kalman "
+               "filter is generated.")
+        return s
     s.text(f"EFO: Q filter of order {efo.order} at {efo.cutoff_hz:g} Hz, Tustin; inverse "
            "model u_e = sum_k P_k s^k y, coefficients per measured signal:")
     s.table(["power of s"] + list(designs.model.outputs),
@@ -224,14 +234,16 @@ def _observer_section(designs) -> Section:
     return s
 
 
-def _estimate_columns(unit, suffix=""):
+def _estimate_columns(unit, suffix="", present=None):
+    """Column titles of the estimates (``present``: the names that exist, default all)."""
     from .estimates import Estimates
 
-    return [f"{label}{suffix} [{unit}]" for label in Estimates.LABELS.values()]
+    return [f"{label}{suffix} [{unit}]" for name, label in Estimates.LABELS.items()
+            if present is None or name in present]
 
 
 def _estimate_cells(values):
-    return [f"{v:.3f}" for _, v in values.items()]
+    return [f"{v:.3f}" for _, v in values.present()]
 
 
 def _simulation_section(act, figures) -> Section:
@@ -242,7 +254,11 @@ def _simulation_section(act, figures) -> Section:
     results = {c: simulate(designs, designs.model, CASES[c]) for c in CASES}
     figures["simulation"] = figure(results, f"observers and plant: {designs.model.name}")
     s.figure("simulation", "Estimates and errors (grey: settling time excluded from the RMS).")
-    s.table(["case"] + _estimate_columns(act.topology.unit_text(act.model.estimated[0]), " RMS"),
+    present = [name for name, _ in next(iter(results.values())).rms.present()]
+    if designs.efo is None:
+        s.text(f"No EFO estimate: {designs.omitted['efo']}.")
+    s.table(["case"] + _estimate_columns(act.topology.unit_text(act.model.estimated[0]), " RMS",
+                                         present),
             [(c, *_estimate_cells(r.rms)) for c, r in results.items()])
     return s
 
@@ -335,7 +351,7 @@ def build_report(actuator, progress=None) -> Report:
     d, designs = act.derivation, act.observers
     figures: dict = {}
     steps = [("topology", lambda: _topology_section(d)),
-             ("derivation", lambda: _derivation_section(d)),
+             ("derivation", lambda: _derivation_section(d, act.model)),
              ("checks", lambda: _checks_section(act.checks())),
              ("frequency responses", lambda: _frf_section(d, act.model, figures)),
              ("observers", lambda: _observer_section(designs)),

@@ -153,7 +153,8 @@ def _known_inputs(designs: Designs, torque, measured: np.ndarray) -> np.ndarray:
 
 
 def run_observers(designs: Designs, torque: np.ndarray, measured: np.ndarray) -> Estimates:
-    """KF, EFO and static estimates of the first estimated input from sampled signals.
+    """KF, EFO and static estimates of the first estimated input from sampled signals
+    (the EFO's None without an EFO, the static one None without a static row).
 
     ``torque`` is either one signal, the first known input (the others are
     zero), or one column per known input of the observers' model. The static
@@ -177,11 +178,15 @@ def run_observers(designs: Designs, torque: np.ndarray, measured: np.ndarray) ->
     I_MC = np.eye(n_x) - kf.M @ kf.C
     x = recurse(kf.Ad @ I_MC, measured @ (kf.Ad @ kf.M).T + u @ kf.Bd.T)
     out_kf = x @ I_MC[est] + measured @ kf.M[est]
+    static = designs.static_row
+    static = None if static is None else measured @ static
+    if efo is None:
+        return Estimates(static=static, efo=None, kf=out_kf)
     n_y, order = measured.shape[-1], efo.order
     xi = recurse(np.kron(np.eye(n_y), efo.Af),
                  (measured[..., :, None] * efo.bf).reshape(measured.shape[:-1] + (n_y * order,)))
     out_efo = xi @ efo.G[0].reshape(-1) + measured @ efo.H[0]
-    return Estimates(static=measured @ efo.static_row, efo=out_efo, kf=out_kf)
+    return Estimates(static=static, efo=out_efo, kf=out_kf)
 
 
 def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,

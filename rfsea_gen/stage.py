@@ -114,7 +114,8 @@ def _digital(ctl: Signals, designs: Designs, m: Mode) -> StateSpaceBlock:
     cA, cB, cC, cD = controller_matrices(ctl, m)
     kf, efo = designs.kalman, designs.efo
     n_y, n_c, n_k = kf.C.shape[0], cA.shape[0], kf.Ad.shape[0]
-    n_e, order = n_y * efo.order, efo.order
+    order = efo.order if efo is not None else 0   # no EFO: its output row stays zero
+    n_e = n_y * order
     N, n_in = n_c + n_k + n_e, 2 + n_y
     A, B = np.zeros((N, N)), np.zeros((N, n_in))
     C, D = np.zeros((4, N)), np.zeros((4, n_in))
@@ -136,6 +137,8 @@ def _digital(ctl: Signals, designs: Designs, m: Mode) -> StateSpaceBlock:
     C[2, ks] = I_MC[est]
     D[2, 2:] = kf.M[est]
     # EFO: xi_j+ = Af xi_j + bf y_j; F = sum G_j xi_j + H y
+    if efo is None:
+        return StateSpaceBlock(A, B, C, D)
     for j in range(n_y):
         es = slice(n_c + n_k + j * order, n_c + n_k + (j + 1) * order)
         A[es, es] = efo.Af
@@ -180,7 +183,8 @@ def simulate_axis(designs: Designs, ctl: Signals, plant: Model, m: Mode,
     dC, dD = digital.C, digital.D
     out = Wst @ dC.T + exo @ dD[:, :2].T + Y @ dD[:, 2:].T
     true = np.asarray(excitation.force(t), float)
-    estimates = Estimates(static=Y @ ctl.c_force, efo=out[:, 3], kf=out[:, 2])
+    estimates = Estimates(static=Y @ ctl.c_force, efo=out[:, 3] if designs.efo else None,
+                          kf=out[:, 2])
     rms, mean = error_statistics(estimates, true, t >= excitation.settle)
     return AxisResult(axis=axis, t=t, true_force=true, torque=out[:, 0], torque_ctl=out[:, 1],
                       reference=ref, measurements=Y, coordinates=sp.coordinates(X),

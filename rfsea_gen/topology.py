@@ -1,8 +1,9 @@
 """Read and validate a topology file: the one place that reads them.
 
 A topology file is TOML. It declares parameters, generalised coordinates,
-energies, holonomic constraints, inputs (generalised forces), which
-coordinates are independent and measured, and optional reference equations.
+energies, holonomic constraints, inputs (generalised forces), optional
+sensors on expressions (``[outputs]``), which coordinates are independent,
+which coordinates or outputs are measured, and optional reference equations.
 Every expression is parsed by :mod:`rfsea_gen.expr`, which never evaluates
 text as Python; every name must be declared and be a valid, non-reserved
 identifier in both Python and C.
@@ -33,6 +34,7 @@ __all__ = [
     "Parameter",
     "Coordinate",
     "Input",
+    "Output",
     "Reference",
     "ObserverSpec",
     "Conversion",
@@ -66,7 +68,7 @@ RESERVED_PREFIXES = ("lambda_",)
 
 TOP_KEYS = {
     "topology", "parameters", "coordinates", "energy", "constraints",
-    "inputs", "model", "definitions", "references", "observer", "control",
+    "inputs", "outputs", "model", "definitions", "references", "observer", "control",
 }
 REFERENCE_KINDS = ("equation", "entry", "denominator", "transfer")
 
@@ -128,6 +130,27 @@ class Input:
 
 
 @dataclass(frozen=True)
+class Output:
+    """A sensor on an expression (the file's ``[outputs]``): ``expression`` of
+    the coordinates, their velocities and the parameters, in the SI
+    ``unit_text`` (``given_unit``: as declared, when that was not SI).
+
+    ``measured`` may name it like a coordinate; its sensor's resolution comes
+    from ``[observer.sensors]`` like a coordinate's. ``text`` is the
+    expression as written in the file.
+    """
+
+    name: str
+    expression: sp.Expr
+    unit: Any
+    unit_text: str
+    description: str
+    text: str
+    given_unit: str = ""
+    factor: Fraction = Fraction(1)
+
+
+@dataclass(frozen=True)
 class Conversion:
     """A quantity the file gives in a unit other than SI, and what it became.
 
@@ -171,7 +194,7 @@ class Reference:
 class ObserverSpec:
     """Observer design settings (the file's ``[observer]`` section, with defaults).
 
-    ``sensor_steps`` maps each measured coordinate to its quantisation step
+    ``sensor_steps`` maps each measured coordinate or output to its quantisation step
     and ``sensor_limits`` to the largest magnitude its sensor can report (the
     ``limit`` key, by default what a 32-bit signed count holds:
     ``DEFAULT_LIMIT_COUNTS`` steps); the generated code rejects a sample
@@ -197,6 +220,10 @@ class ObserverSpec:
     #: |estimate| (None: the defaults derived from the model)
     fixed_inputs: Mapping[str, float] = field(default_factory=dict)
     fixed_estimate: float | None = None
+    #: ``[observer] reduce_above_hz``: modes above it are residualised for the
+    #: observers (:mod:`rfsea_gen.reduction`); None: those at or above a quarter
+    #: of the sample rate
+    reduce_above_hz: float | None = None
 
 
 @dataclass(frozen=True)
@@ -225,14 +252,20 @@ class Topology:
     control: "ControlSpec | None" = None
     #: every quantity the file gives in a unit other than SI, converted at load
     conversions: tuple[Conversion, ...] = ()
+    #: the ``[outputs]`` table: sensors on expressions, which ``measured`` may name
+    outputs: tuple[Output, ...] = ()
 
     def coordinate(self, name: str) -> Coordinate:
         return next(c for c in self.coordinates if c.name == name)
 
+    def output(self, name: str) -> Output:
+        return next(o for o in self.outputs if o.name == name)
+
     def unit_text(self, name: str) -> str:
-        """The SI unit of a coordinate, input or parameter (as written when the
-        file gives it in SI; ``m`` for a coordinate declared in ``mm``)."""
-        return next(x.unit_text for x in (*self.coordinates, *self.inputs, *self.parameters)
+        """The SI unit of a coordinate, output, input or parameter (as written when
+        the file gives it in SI; ``m`` for a coordinate declared in ``mm``)."""
+        return next(x.unit_text for x in (*self.coordinates, *self.outputs, *self.inputs,
+                                          *self.parameters)
                     if x.name == name)
 
     @property
@@ -449,7 +482,8 @@ class _Reader:
         if problem:
             self.fail(key, problem)
         if name in taken:
-            self.fail(key, f"name '{name}' is already declared as a {taken[name]}")
+            article = "an" if taken[name][0] in "aeiou" else "a"
+            self.fail(key, f"name '{name}' is already declared as {article} {taken[name]}")
         # generated C macros upper-case the names (PREFIX_X_THETA_M)
         clash = next((t for t in taken if t.upper() == name.upper()), None)
         if clash:
@@ -578,7 +612,7 @@ def identifier_problem(name: str) -> str | None:
     return None
 
 
-def _generated_collisions(r, topology, parameters, coordinates, inputs):
+def _generated_collisions(r, topology, parameters, coordinates, inputs, outputs=()):
     """Refuse a declared name whose generated identifiers collide, ignoring case,
     with another's: the topology's prefixed names (``<name>_real``, ``<NAME>_TS``),
     the derived ``theta_m_dot`` and the macros upper-cased from the names
@@ -589,7 +623,8 @@ def _generated_collisions(r, topology, parameters, coordinates, inputs):
     declared = ([("parameter", p.name, (p.name,), False) for p in parameters]
                 + [("coordinate", c.name, (c.name, c.name + "_dot", c.name + "_ddot"), True)
                    for c in coordinates]
-                + [("input", u.name, (u.name,), True) for u in inputs])
+                + [("input", u.name, (u.name,), True) for u in inputs]
+                + [("output", o.name, (o.name,), True) for o in outputs])
     claimed = {ident.upper(): (ident, f"the topology's name '{topology}'")
                for ident in prefixed_names(topology)}
     # first what the generator derives, then the names as declared: a clash is
@@ -665,14 +700,17 @@ def _build(path, raw, sha256) -> Topology:
         dims.update({c.symbol: c.unit, c.velocity: c.unit * per_second,
                      c.acceleration: c.unit * per_second**2})
     inputs = _inputs(r, raw, taken, names, coordinates, dims)
-    _generated_collisions(r, name, parameters, coordinates, inputs)
+    outputs = _outputs(r, raw, taken, names, coordinates, inputs, dims)
+    _generated_collisions(r, name, parameters, coordinates, inputs, outputs)
     kinetic, potential, dissipation = _energies(r, raw, names, coordinates, dims)
     constraints = _constraints(r, raw, names, coordinates, dims)
-    independent, measured = _model_section(r, raw, coordinates, constraints)
+    independent, measured = _model_section(r, raw, coordinates, constraints, outputs)
 
     dims.update({u.symbol: u.unit for u in inputs})
-    references = _references(r, raw, names, coordinates, parameters, inputs)
-    observer = _observer(r, raw, coordinates, inputs, measured)
+    # references may print an output by its name (its expression)
+    references = _references(r, raw, {**names, **{o.name: o.expression for o in outputs}},
+                             coordinates, parameters, inputs)
+    observer = _observer(r, raw, coordinates, inputs, measured, outputs)
     control = _control(r, raw, inputs, dims)
     return Topology(
         path=str(path), name=name, description=r.text(raw, "topology.description"),
@@ -680,7 +718,7 @@ def _build(path, raw, sha256) -> Topology:
         inputs=inputs, kinetic=kinetic, potential=potential, dissipation=dissipation,
         constraints=constraints, independent=independent, measured=measured,
         references=references, observer=observer, source_sha256=sha256, raw=raw,
-        control=control, conversions=tuple(r.conversions),
+        control=control, conversions=tuple(r.conversions), outputs=outputs,
     )
 
 
@@ -765,6 +803,50 @@ def _inputs(r, raw, taken, names, coordinates, dims):
     return tuple(out)
 
 
+def _outputs(r, raw, taken, names, coordinates, inputs, dims):
+    """The ``[outputs]`` table: each a ``{ value, unit, description }`` whose value is
+    an expression of the coordinates, their velocities and the parameters, in its unit."""
+    table = r.table(raw, "outputs", required=False)
+    out = []
+    for oname, spec in table.items():
+        key = f"outputs.{oname}"
+        r.identifier(key, oname, taken)
+        if not isinstance(spec, dict):
+            r.fail(key, 'must be a table { value = "expression", unit = "...", '
+                        'description = "..." }')
+        r.keys(raw, key, {"value", "unit", "description"})
+        text = _dig(raw, f"{key}.value")
+        if text is None:
+            r.fail(f"{key}.value", "missing: the output's expression of the coordinates")
+        e = r.expression(f"{key}.value", text, names, coordinates)
+        _check_output_symbols(r, f"{key}.value", e, coordinates, inputs)
+        scaled = r.scaled_unit(f"{key}.unit", r.string(raw, f"{key}.unit"))
+        found = r.dimension(f"{key}.value", e, dims)
+        if found != scaled.dim:
+            r.fail(f"{key}.unit", f"{scaled.text!r} has dimension "
+                                  f"{_units.format_dim(scaled.dim)}, but {text} has "
+                                  f"dimension {_units.format_dim(found)}")
+        r.unit_conversion(key, scaled)
+        out.append(Output(oname, e, scaled.dim, scaled.si_text,
+                          r.text(raw, f"{key}.description"), text, **_given(scaled)))
+        taken[oname] = "output"
+    return tuple(out)
+
+
+def _check_output_symbols(r, key, e, coordinates, inputs):
+    """An output is a function of the coordinates, their velocities and the parameters."""
+    used = sorted(u.name for u in inputs if e.has(u.symbol))
+    if used:
+        r.fail(key, f"depends on the input {used[0]}: an output is an expression of the "
+                    "coordinates, their velocities (diff) and the parameters")
+    if any(e.has(c.acceleration) for c in coordinates):
+        c = next(c for c in coordinates if e.has(c.acceleration))
+        r.fail(key, f"depends on diff({c.name}, 2): an output may use the coordinates and "
+                    "their velocities, not accelerations")
+    if not any(e.has(c.symbol) or e.has(c.velocity) for c in coordinates):
+        r.fail(key, "does not involve any coordinate or velocity")
+
+
 def _given(unit):
     """The ``given_unit`` and ``factor`` fields of a coordinate or input."""
     return {} if unit.is_si else {"given_unit": unit.text, "factor": unit.factor}
@@ -819,16 +901,17 @@ def _constraints(r, raw, names, coordinates, dims):
     return tuple(out)
 
 
-def _model_section(r, raw, coordinates, constraints):
+def _model_section(r, raw, coordinates, constraints, outputs=()):
     r.table(raw, "model")
     r.keys(raw, "model", {"independent", "measured"})
     names = {c.name for c in coordinates}
     independent = r.names(raw, "model.independent", names, "coordinate")
-    measured = r.names(raw, "model.measured", names, "coordinate")
+    measured = r.names(raw, "model.measured", names | {o.name for o in outputs},
+                       "coordinate or output" if outputs else "coordinate")
     if not independent:
         r.fail("model.independent", "names no coordinate")
     if not measured:
-        r.fail("model.measured", "names no coordinate")
+        r.fail("model.measured", "names no coordinate" + (" or output" if outputs else ""))
     if len(coordinates) - len(independent) != len(constraints):
         r.fail("model.independent",
                f"{len(coordinates)} coordinates with {len(constraints)} constraints leave "
@@ -957,12 +1040,13 @@ def _reference(r, raw, key, rname, kind, namespace, coordinates):
     return Reference(rname, kind, text, printed, erratum, options)
 
 
-def _observer(r, raw, coordinates, inputs, measured):
+def _observer(r, raw, coordinates, inputs, measured, outputs=()):
     """The ``[observer]`` section: sample time, Q filter, sensors, noise model."""
     base = "observer"
     if not r.table(raw, base, required=False):
         return None  # the derivation needs none; observer design says so if asked
-    r.keys(raw, base, {"sample_time", "q_filter", "sensors", "noise", "fixed"})
+    r.keys(raw, base, {"sample_time", "q_filter", "sensors", "noise", "fixed",
+                       "reduce_above_hz"})
     sample_time = r.number(raw, f"{base}.sample_time", required=False)
     sample_time = 1e-3 if sample_time is None else sample_time
     if sample_time <= 0:
@@ -984,8 +1068,12 @@ def _observer(r, raw, coordinates, inputs, measured):
     if cutoff >= 0.5 / sample_time:
         r.fail(f"{base}.q_filter.cutoff_hz", f"{cutoff:g} Hz is not below the Nyquist "
                                              f"frequency {0.5 / sample_time:g} Hz")
-    steps, limits = _sensors(r, raw, f"{base}.sensors", coordinates, measured)
-    units = {x.name: _unit_of(x) for x in (*coordinates, *inputs)}
+    reduce_above = r.number(raw, f"{base}.reduce_above_hz", required=False)
+    if reduce_above is not None and not reduce_above >= 1e-3:
+        r.fail(f"{base}.reduce_above_hz", f"must be a frequency in Hz of at least 1 mHz "
+                                          f"(got {reduce_above:g})")
+    steps, limits = _sensors(r, raw, f"{base}.sensors", (*coordinates, *outputs), measured)
+    units = {x.name: _unit_of(x) for x in (*coordinates, *outputs, *inputs)}
     if r.table(raw, f"{base}.noise", required=False):
         r.keys(raw, f"{base}.noise", {"random_walk", "input", "process", "measurement"})
     estimated = [u.name for u in inputs if u.estimated]
@@ -997,7 +1085,8 @@ def _observer(r, raw, coordinates, inputs, measured):
     inputs_noise = _intensities(r, raw, f"{base}.noise.input", known, "known input", units,
                                 "*s")
     independent = _dig(raw, "model.independent")
-    # the states x = [q; q'; estimated inputs] and the outputs y (measured q), in SI
+    # the states x = [q; q'; estimated inputs] and the outputs y (measured q or
+    # [outputs]), in SI
     state_units = [units[q] for q in (*independent, *independent, *estimated)]
     process = _matrix_to_si(r, f"{base}.noise.process",
                             _matrix(r, raw, f"{base}.noise.process"), state_units)
@@ -1013,6 +1102,7 @@ def _observer(r, raw, coordinates, inputs, measured):
                         sensor_steps=steps, sensor_limits=limits, random_walk={k: v for k, v in walk.items()
                                                          if v is not None},
                         input_noise=inputs_noise, process=process, measurement=measurement,
+                        reduce_above_hz=reduce_above,
                         **_fixed(r, raw, f"{base}.fixed", known, estimated, units))
 
 
@@ -1069,21 +1159,23 @@ def _full_scale(r, raw, key):
     return value
 
 
-def _sensors(r, raw, key, coordinates, measured):
-    """Quantisation step and limit of each measured coordinate's sensor: two dicts."""
+def _sensors(r, raw, key, signals, measured):
+    """Quantisation step and limit of each measured coordinate's or output's sensor
+    (``signals``: the coordinates and ``[outputs]`` entries): two dicts."""
     table = r.table(raw, key, required=False)
-    names = {c.name for c in coordinates}
+    names = {c.name for c in signals}
+    what = "coordinate or output" if any(isinstance(s, Output) for s in signals) else "coordinate"
     steps, limits = {}, {}
     for name, spec in table.items():
         where = f"{key}.{name}"
         if name not in names:
-            r.fail(where, "is not a declared coordinate")
+            r.fail(where, f"is not a declared {what}")
         if name not in measured:
-            r.fail(where, "is not a measured coordinate")
+            r.fail(where, f"is not a measured {what}")
         if not isinstance(spec, dict):
             r.fail(where, "must be a table with step, or range with counts or bits")
         r.keys(raw, where, {"step", "range", "counts", "bits", "limit", "unit", "description"})
-        unit = _sensor_unit(r, raw, where, next(c for c in coordinates if c.name == name))
+        unit = _sensor_unit(r, raw, where, next(c for c in signals if c.name == name))
         step = r.to_si(f"{where}.step", r.number(raw, f"{where}.step", required=False), unit)
         if step is None:
             span = r.to_si(f"{where}.range", r.number(raw, f"{where}.range"), unit)
@@ -1102,7 +1194,7 @@ def _sensors(r, raw, key, coordinates, measured):
         limits[name] = _sensor_limit(r, raw, f"{where}.limit", step, unit)
     for name in measured:
         if name not in steps:
-            r.fail(f"{key}.{name}", "missing: every measured coordinate needs its sensor's "
+            r.fail(f"{key}.{name}", f"missing: every measured {what} needs its sensor's "
                                     "resolution (step, or range with counts or bits)")
     return steps, limits
 
@@ -1115,7 +1207,7 @@ _LARGEST_LIMIT = 1e30
 
 def _sensor_unit(r, raw, key, coordinate):
     """The unit of a sensor table's numbers: its ``unit`` key, which must have its
-    coordinate's dimension, or the unit the coordinate is declared in."""
+    coordinate's (or output's) dimension, or the unit that one is declared in."""
     text = _dig(raw, f"{key}.unit")
     if text is None:
         return _unit_of(coordinate)

@@ -39,13 +39,16 @@ _KERNEL = {}
 
 
 def _kernel():
-    """Impulse responses from [measured..., inputs...] to [KF, EFO] estimates."""
+    """Impulse responses from [measured..., inputs...] to [KF, EFO] estimates
+    (the KF's alone in a module without an EFO)."""
     if not _KERNEL:
-        kf, efo = _kf_responses(), _efo_responses()
+        kf = _kf_responses()
+        efo = _efo_responses() if "efo" in OBSERVERS else kf[:0]
         taps = max(len(kf), len(efo))
-        h = np.zeros((taps, 2, kf.shape[2]))
+        h = np.zeros((taps, len(OBSERVERS), kf.shape[2]))
         h[: len(kf), 0, :] = kf[:, 0, :]
-        h[: len(efo), 1, : efo.shape[2]] = efo[:, 0, :]
+        if len(OBSERVERS) > 1:
+            h[: len(efo), 1, : efo.shape[2]] = efo[:, 0, :]
         _KERNEL["h"] = h
     return _KERNEL["h"]
 

@@ -451,3 +451,23 @@ int main(int argc, char **argv)
     return fclose(out) == 0 ? 0 : 5;
 }}
 """
+
+
+def kalman_estimate(kalman, known, measured, n_estimated=1):
+    """The Kalman filter's estimate of the first of its ``n_estimated`` estimated
+    inputs (the last states) in ``x[k|k]``, from samples: ``known`` (n, n_known)
+    and ``measured`` (n, n_y), run from a zero state. Independent of the EFO and
+    of :mod:`rfsea_gen.simulate`."""
+    n_x = kalman.Ad.shape[0]
+    first = n_x - n_estimated
+    I_MC = np.eye(n_x) - kalman.M @ kalman.C
+    x = np.zeros(n_x)
+    out = np.empty(len(measured))
+    for k, (u, y) in enumerate(zip(np.asarray(known, float), np.asarray(measured, float))):
+        filtered = I_MC @ x + kalman.M @ y
+        out[k] = filtered[first]
+        x = kalman.Ad @ filtered + kalman.Bd @ u
+    return out
+
+
+__all__ += ["kalman_estimate"]

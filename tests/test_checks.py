@@ -117,3 +117,63 @@ def test_reference_outside_the_model_is_a_located_error(tmp_path, capsys, block,
     assert main(["check", str(path)]) == 2
     err = capsys.readouterr().err
     assert f": {key}: " in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("name", ["reflected", "a_much_longer_reference_name", "r"])
+def test_status_column_aligns_on_the_longest_name(tmp_path, capsys, name):
+    path = tmp_path / "rfsea.toml"
+    path.write_text(_with_reference(f'[references.{name}]\nkind = "equation"\nprinted = "0 = 0"\n'))
+    main(["check", str(path)])
+    lines = [ln for ln in capsys.readouterr().out.splitlines()
+             if ln and not ln.startswith(" ") and ln.split()[0] in AGREE + ERRATA + [name]]
+    assert len(lines) == len(AGREE + ERRATA) + 1
+    width = max(8, len(name))
+    for ln in lines:
+        assert ln[width] == " " and ln[width + 1] != " ", ln
+        assert ln[width + 1:].split()[0] in {s.value.upper() for s in Status}, ln
+
+
+_SPRING_MASS = """
+[topology]
+name = "sensed"
+[parameters]
+m = { value = 2.0, unit = "kg" }
+b = { value = 3.0, unit = "N*s/m" }
+c = { value = 50.0, unit = "N/m" }
+[coordinates]
+z = { unit = "m" }
+[energy]
+kinetic = "1/2*m*diff(z)^2"
+potential = "1/2*c*z^2"
+dissipation = "1/2*b*diff(z)^2"
+[inputs]
+f = { unit = "N", acts_on = "z" }
+w = { unit = "N", acts_on = "z", estimated = true }
+[outputs]
+spring = { value = "c*z", unit = "N" }
+force = { value = "c*z + b*diff(z)", unit = "N" }
+[model]
+independent = ["z"]
+measured = ["z"]
+"""
+
+
+@pytest.mark.parametrize("pair, printed, status", [
+    ("spring/f", "c/(m*s^2 + b*s + c)", Status.AGREES),
+    ("force/w", "(b*s + c)/(m*s^2 + b*s + c)", Status.AGREES),
+    ("force/f", "c/(m*s^2 + b*s + c)", Status.DISAGREES),     # the velocity term left out
+])
+def test_transfer_reference_to_an_output(pair, printed, status):
+    text = _SPRING_MASS + f'[references.sensor]\nkind = "transfer"\nprinted = {{ "{pair}" = "{printed}" }}\n'
+    (result,) = check(derive(loads(text)))
+    assert result.status is status, result.evidence
+    assert result.evidence[0].consistent   # N per N, as the output's unit says
+
+
+def test_transfer_reference_to_no_signal_is_a_located_error(tmp_path, capsys):
+    path = tmp_path / "sensed.toml"
+    path.write_text(_SPRING_MASS + '[references.sensor]\nkind = "transfer"\n'
+                    'printed = { "tau_s/f" = "1/s" }\n')
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert ": references.sensor: " in err and "tau_s/f" in err and err.count("\n") == 1

@@ -6,10 +6,14 @@ import re
 import subprocess
 import sys
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import sympy
 
 from rfsea_gen import cli, examples
+from rfsea_gen import load as load_actuator
 from rfsea_gen.cli import main
 from rfsea_gen.render import artefacts
 from rfsea_gen.topology import load
@@ -208,3 +212,37 @@ def test_missing_matplotlib_is_one_line_before_any_work(tmp_path, monkeypatch, c
     err = _one_line_error(capsys, argv)
     assert "needs matplotlib: pip install 'rfsea-gen[plot]'" in err
     assert list(tmp_path.iterdir()) == []
+
+
+TORQUE_SENSOR = Path(__file__).resolve().parent / "data" / "topologies" / "torque_sensor.toml"
+
+
+def test_tf_text_covers_the_outputs(capsys):
+    """tau_s = K_s*(theta_g - theta_l): its responses are printed with the
+    coordinates', K_s times the difference of theirs."""
+    assert main(["tf", str(TORQUE_SENSOR)]) == 0
+    out = capsys.readouterr().out
+    assert "and outputs [tau_s]" in out.splitlines()[0]
+    ratios = {(o, i): n for o, i, n in re.findall(r"^  (\w+)/(\w+) = \((.+)\) / Delta\(s\)$",
+                                                 out, re.M)}
+    for input in ("tau_m", "tau_ext"):
+        text = ratios["tau_s", input]
+        names = {n: sympy.Symbol(n) for n in re.findall(r"[A-Za-z_]\w*", text)}
+        assert same(sympy.sympify(text, locals=names),
+                    f"K_s*(({ratios['theta_g', input]}) - ({ratios['theta_l', input]}))")
+
+
+def test_tf_json_output_numerators_are_the_response(capsys):
+    tf = _json(capsys, ["tf", str(TORQUE_SENSOR), "--json"])
+    (signal,) = tf["signals"]
+    assert signal["name"] == "tau_s" and signal["value"] == "K_s*(theta_g - theta_l)"
+    model = load_actuator(TORQUE_SENSOR).model
+    A, B, _ = model.plant_state_space()
+    row = model.signal_row("tau_s")
+    den = tf["denominator"]["coefficients"]
+    for j, entry in enumerate(signal["numerators"]):
+        assert entry["symbolic"] is not None
+        for s in 1j * np.array([0.3, 5.0, 80.0]):
+            direct = row @ np.linalg.solve(s * np.eye(len(A)) - A, B[:, j])
+            got = np.polyval(entry["coefficients"], s) / np.polyval(den, s)
+            assert got == pytest.approx(direct, rel=1e-7)

@@ -6,6 +6,7 @@ bit-exactness against the reference, the Cortex-M0 build) is slow.
 """
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,7 +25,14 @@ from harness import (LANGUAGES, SHIPPED, WARNINGS, compiler, integer_efo_harness
                      integer_harness, run, tool)
 from topologies import ONE_MASS, ROTARY, TWO_INPUTS
 
-TOPOLOGIES = SHIPPED + ["rotary_joint"]
+#: fresh topologies whose step coefficients need coarser state formats (a fine
+#: innovation moves the estimate by more than 2**15 of its LSBs per LSB)
+FRESH = ["belt_linear", "cable_sea"]
+DATA = Path(__file__).resolve().parent / "data" / "topologies"
+TOPOLOGIES = SHIPPED + ["rotary_joint"] + FRESH
+#: the accuracy against the double filter (and at rest) is asserted in the estimate's unit
+#: on these (the paper's force scale); the fresh ones relative to the filter's error
+ABSOLUTE = SHIPPED + ["rotary_joint"]
 #: the compiled tests also take a topology without a known input and one with two
 COMPILED = TOPOLOGIES + ["onemass", "twoinputs"]
 TEMPLATE = "observer_q.h.j2"
@@ -38,6 +46,8 @@ def actuator(shipped_actuator, tmp_path_factory):
     folder = tmp_path_factory.mktemp("topologies")
 
     def get(name):
+        if name in FRESH:
+            return rfsea_gen.load(DATA / f"{name}.toml")
         if name not in texts:
             return shipped_actuator(name)
         path = folder / f"{name}.toml"
@@ -119,7 +129,7 @@ def test_step_rows_use_int32_where_proved_and_short_coefficients(actuator, name)
 # --------------------------------------------------------------------------- accuracy
 
 
-@pytest.mark.parametrize("name", TOPOLOGIES)
+@pytest.mark.parametrize("name", ABSOLUTE)
 def test_reference_follows_the_double_kalman_filter(actuator, name):
     act = actuator(name)
     d = fixed_design(act.observers)
@@ -131,7 +141,33 @@ def test_reference_follows_the_double_kalman_filter(actuator, name):
     assert rms <= 0.05, f"{name}: RMS {rms:.4g} {act.model.units[act.model.estimated[0]]}"
 
 
-@pytest.mark.parametrize("name", TOPOLOGIES)
+@pytest.mark.parametrize("name", FRESH)
+def test_coarsened_formats_follow_the_double_kalman_filter(actuator, name):
+    """Where a step coefficient needed a coarser state LSB, the integer filter
+    still follows the double one to well within the filter's own error."""
+    act = actuator(name)
+    d = fixed_design(act.observers)
+    columns, reference = paper2_counts(act, d)
+    kf = FixedKalman(d)
+    rms = float(np.sqrt(np.mean((kf.run(columns) * d.est_lsb - reference) ** 2)))
+    sigma = float(np.sqrt(act.observers.kalman.P[d.estimate_state, d.estimate_state]))
+    assert kf.status == 0, f"status {kf.status}"
+    assert rms <= 0.25 * sigma, f"{name}: RMS {rms:.4g}, the filter's own error {sigma:.4g}"
+
+
+@pytest.mark.parametrize("name", FRESH)
+def test_large_step_coefficients_coarsen_the_state(actuator, name):
+    """A correction of more than 2**15 estimate LSBs per innovation LSB (which no
+    16-bit step coefficient with a shift >= 1 holds) coarsens the estimate's LSB
+    instead of dropping the header; the coefficients are then short."""
+    from rfsea_gen.fixed import _power_of_two_lsb
+    d = fixed_design(actuator(name).observers)
+    assert d.est_lsb > _power_of_two_lsb(d.estimate_full_scale)
+    for row in (*d.innovation, *d.fused, d.correct):
+        assert all(0 < abs(c) < 2**COEFF_BITS and k >= 0 for *_, c, k in row.terms)
+
+
+@pytest.mark.parametrize("name", ABSOLUTE)
 def test_init_from_is_at_rest(actuator, name):
     """Started at rest at constant counts, with no input, the estimate stays at
     the double filter's rest (the float header's init_from), within the
@@ -139,7 +175,7 @@ def test_init_from_is_at_rest(actuator, name):
     act = actuator(name)
     d = fixed_design(act.observers)
     kf = FixedKalman(d)
-    y = np.array([1234, -56][:len(d.y_max)])
+    y = np.array([1234, -56, 789][:len(d.y_max)])
     rest = kalman_rest(act.observers.kalman, np.array(d.y_lsb)) @ (y * np.array(d.y_lsb))
     kf.init_from(*y)
     estimates = np.array([kf.step(*([0] * len(d.u_max)), *y) for _ in range(300)]) * d.est_lsb
@@ -211,7 +247,7 @@ def test_efo_init_from_is_at_rest(actuator, name):
     act = actuator(name)
     d = fixed_efo_design(act.observers)
     efo = FixedEFOReference(d)
-    y = np.array([1234, -56][:len(d.y_max)])
+    y = np.array([1234, -56, 789][:len(d.y_max)])
     static = act.observers.efo.static_row @ (y * np.array(d.y_lsb))
     efo.init_from(*y)
     estimates = np.array([efo.step(*y) for _ in range(50)]) * d.est_lsb
@@ -522,3 +558,30 @@ def test_an_input_full_scale_no_format_holds_is_a_design_error(actuator):
     with pytest.raises(DesignError) as err:
         fixed_design(replace(act.observers, spec=spec), "x.toml")
     assert err.value.key == "observer.fixed" and "full scales" in err.value.message
+
+
+@pytest.mark.parametrize("name, state, innovation", [("belt_linear", "F_ext", "x_s"),
+                                                     ("cable_sea", "tau_ext", "theta_l")])
+def test_a_coefficient_no_format_holds_says_what_to_change(actuator, monkeypatch, tmp_path,
+                                                           name, state, innovation):
+    """With no coarsening left, the error names the row, the term and the setting
+    (and its direction); following it gives a design."""
+    from rfsea_gen import fixed
+    from rfsea_gen.errors import DesignError
+    monkeypatch.setattr(fixed, "_coarsened", lambda kf, est, x_lsb, signals: x_lsb)
+    monkeypatch.setattr(fixed, "_efo_estimate_excess", lambda *args: 0)
+    act = actuator(name)
+    with pytest.raises(DesignError) as err:
+        fixed_design(act.observers, "x.toml")
+    message = err.value.message
+    assert err.value.key == "observer.fixed"
+    assert f"state {state}" in message and f"the {innovation} innovation" in message
+    found = re.search(r"\[observer\.fixed\] estimate, the estimate's full scale \(now "
+                      r"([0-9.e+-]+) [^)]*\), at least (\d+)x larger", message)
+    assert found, message
+    larger = float(found[1]) * int(found[2])
+    path = tmp_path / f"{name}.toml"
+    path.write_text((DATA / f"{name}.toml").read_text()
+                    + f"\n[observer.fixed]\nestimate = {larger!r}\n")
+    d = fixed_design(rfsea_gen.load(path).observers, "x.toml")
+    assert d.estimate_full_scale == pytest.approx(larger)

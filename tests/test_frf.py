@@ -1,14 +1,19 @@
 """Frequency responses: values, resonances, antiresonances, the frf command."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 
+import rfsea_gen
 from rfsea_gen import frf
 from rfsea_gen.cli import main
+from rfsea_gen.topology import LAPLACE
 
 from harness import DERIVE
+from topologies import two_mass
 
 
 @pytest.fixture(scope="module")
@@ -158,3 +163,111 @@ def test_bad_plot_suffix_exits_2(capsys, tmp_path):
     assert main(["frf", str(DERIVE / "rfsea.toml"), "--plot", str(tmp_path / "x.jpeg")]) == 2
     assert capsys.readouterr().err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- zeros
+
+DATA = Path(__file__).resolve().parent / "data" / "topologies"
+FRESH = sorted(p.stem for p in DATA.glob("*.toml"))
+
+
+@pytest.fixture(scope="module")
+def fresh_actuator():
+    """``get(name)``: a topology of tests/data/topologies through the pipeline, once."""
+    loaded = {}
+
+    def get(name):
+        if name not in loaded:
+            loaded[name] = rfsea_gen.load(DATA / f"{name}.toml")
+        return loaded[name]
+    return get
+
+
+def _exact_roots(polynomial, values):
+    """Roots of a symbolic numerator at ``values``, in exact rational arithmetic."""
+    exact = {s: sp.Rational(values[s.name]) for s in polynomial.free_symbols
+             if s.name in values}
+    poly = sp.Poly(sp.expand(polynomial.xreplace(exact)), LAPLACE)
+    return np.array([complex(r) for r in poly.nroots(n=30)], dtype=complex)
+
+
+def _same_roots(a, b, scale):
+    """Every root of ``a`` matches one of ``b`` (relative 1e-6, absolute on ``scale``)."""
+    b = list(b)
+    for r in a:
+        k = int(np.argmin([abs(r - q) for q in b])) if b else -1
+        if k < 0 or abs(r - b[k]) > 1e-6 * max(abs(r), 1e-6 * scale):
+            return False
+        b.pop(k)
+    return not b
+
+
+def test_flange_bar_hand_derived_zero(fresh_actuator):
+    """theta_g/tau_ext = K_s*(B_b*s + K_b)/Delta(s), Delta's leading coefficient
+    J_f*J_m*J_o*N^2 (the file's hand derivation): one real zero at -K_b/B_b and
+    no antiresonance (ss2tf's noise gave 16.9 kHz and 19.2 kHz ones)."""
+    m = fresh_actuator("flange_bar").model
+    v = m.parameters
+    np.testing.assert_allclose(frf.zeros(m, "theta_g", "tau_ext"), [-v["K_b"] / v["B_b"]],
+                               rtol=1e-9)
+    monic = v["J_f"] * v["J_m"] * v["J_o"] * v["N"] ** 2
+    np.testing.assert_allclose(frf.numerator(m, "theta_g", "tau_ext"),
+                               np.array([v["B_b"], v["K_b"]]) * v["K_s"] / monic, rtol=1e-9)
+    fr = frf.frequency_response(m)
+    for out, inp in [("theta_g", "tau_ext"), ("theta_m", "tau_ext"), ("theta_f", "tau_m")]:
+        assert fr.response(out, inp).antiresonances == ()
+
+
+@pytest.mark.parametrize("c", [0.5, 2.0, 40.0])
+def test_two_mass_chain_hand_derived_zero(tmp_path, c):
+    """Force on x_1, spring k and damper c to x_2: x_2/F = (c*s + k)/Delta(s),
+    one zero at exactly -k/c however far above the modes it lies."""
+    path = tmp_path / "two_mass.toml"
+    path.write_text(two_mass(c=c))
+    m = rfsea_gen.load(path).model
+    k = m.parameters["k_s"]
+    inp = m.all_inputs[0]
+    assert list(frf.zeros(m, "x_2", inp)) == [pytest.approx(-k / c, rel=1e-9)]
+    assert frf.frequency_response(m).response("x_2", inp).antiresonances == ()
+
+
+@pytest.mark.parametrize("name", FRESH)
+def test_zeros_are_the_symbolic_numerators_roots(fresh_actuator, name):
+    """On every fresh topology, each response's zeros are the exact roots of its
+    symbolic numerator, and the numerator over det(sI - A) is the response."""
+    act = fresh_actuator(name)
+    m, d = act.model, act.derivation
+    A, _, _ = m.plant_state_space()
+    scale = np.abs(np.linalg.eigvals(A)).max()
+    s = 1j * scale * np.array([0.013, 0.17, 0.6, 1.9])
+    G = m.transfer(s)
+    for i, out in enumerate(m.coordinates):
+        for j, inp in enumerate(m.all_inputs):
+            z = frf.zeros(m, out, inp)
+            assert _same_roots(z, _exact_roots(d.numerators[i, j], m.parameters), scale), \
+                f"{out}/{inp}: {z}"
+            num = frf.numerator(m, out, inp)
+            assert len(num) == len(z) + 1
+            np.testing.assert_allclose(np.polyval(num, s) / np.polyval(np.poly(A), s),
+                                       G[:, i, j], rtol=1e-7)
+
+
+def test_unreached_coordinate_has_a_zero_numerator(tmp_path):
+    """An input that does not reach a coordinate: numerator 0, no zeros."""
+    path = tmp_path / "two_mass.toml"
+    path.write_text(two_mass(c=1.0))
+    m = rfsea_gen.load(path).model
+    A, B, C = m.plant_state_space()
+    assert frf._pencil_zeros(A, np.zeros((len(A), 1)), C[[0]]) is None
+
+
+@pytest.mark.parametrize("name", ["flange_bar", "three_mass"])
+def test_text_table_columns_line_up(fresh_actuator, name):
+    """Two resonances (or a long response name) widen their column instead of
+    pushing the antiresonances out of line."""
+    lines = frf.report_lines(frf.frequency_response(fresh_actuator(name).model))
+    header, rows = lines[2], lines[3:]
+    column = header.index("antiresonances")
+    for row in rows:
+        assert row[column - 1] == " " and row[column] != " ", row
+        assert row[column:].startswith("-") or row[column].isdigit(), row

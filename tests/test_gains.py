@@ -196,7 +196,7 @@ def test_gains_command_writes_out(capsys, topology, tmp_path):
     (["--sample-time", "0"], "--sample-time: 0:"),
     (["--sample-time", "20"], "--sample-time: 20:"),
     (["--sample-time", "0.05"], "--sample-time: 0.05:"),      # Nyquist below the Q filter
-    (["--sample-time", "0.0195", "twoinputs"], "too slow for the model's fastest mode"),
+    (["--sample-time", "0.0195", "twoinputs"], "these gains do not fit its struct"),
     (["--param", "K_1=abc"], "--param: K_1=abc:"),
     (["--param", "K_q=1"], "parameters.K_q: no such parameter"),
     (["--format", "xml"], "--format: xml:"),

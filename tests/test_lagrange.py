@@ -307,3 +307,31 @@ def test_dense_models_skip_the_symbolic_inverse(coordinates, terms):
     n = model.n_dof
     solved = np.linalg.solve(model.mass, np.hstack([-model.stiffness, -model.damping]))
     np.testing.assert_allclose(model.A[n:2 * n, :2 * n], solved)
+
+
+# --------------------------------------------------------------------------- outputs' responses
+
+MSD_OUTPUTS = MSD + """
+[outputs]
+spring = { value = "c*z", unit = "N" }
+force = { value = "c*z + b*diff(z)", unit = "N" }
+rate = { value = "diff(z)", unit = "m/s" }
+"""
+
+
+@pytest.mark.parametrize("output, expected", [
+    ("spring", "c/(m*s**2 + b*s + c)"),
+    ("force", "(b*s + c)/(m*s**2 + b*s + c)"),          # a velocity term: s times it
+    ("rate", "s/(m*s**2 + b*s + c)"),
+])
+def test_transfer_of_an_output_expression(output, expected):
+    d = derive(loads(MSD_OUTPUTS))
+    assert same(d.transfer(output, "f"), expected)
+    assert same(d.transfer(output, "w"), expected)
+
+
+@pytest.mark.parametrize("output, input", [("nothing", "f"), ("z", "nothing")])
+def test_transfer_of_an_unknown_signal_names_what_exists(output, input):
+    d = derive(loads(MSD_OUTPUTS))
+    with pytest.raises(ValueError, match=r"outputs spring, force, rate"):
+        d.transfer(output, input)

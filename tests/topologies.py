@@ -421,3 +421,388 @@ def rotary_controlled(impedances, units=ROTARY_UNITS, extra=""):
     """The rotary joint with a ``[control]`` table (:func:`control_table`)."""
     return ROTARY + control_table(impedances, units, extra)
 __all__ += ["ROTARY_UNITS", "control_table", "rotary_controlled"]
+
+
+# A rotary SEA with its spring deflection as a (dependent) coordinate, measured by
+# a motor encoder and either the deflection's encoder or a torque sensor on the
+# spring, K_t*(theta_m/N - theta_l): an [outputs] entry.
+_ROTARY_SENSED = '''
+[topology]
+name = "rotary_sensed"
+description = "Rotary SEA: motor, gearbox, torsion spring with a torque sensor, link"
+
+[parameters]
+J_m = {{ value = 2.0e-5, unit = "kg*m^2", description = "rotor inertia" }}
+B_m = {{ value = 1.0e-4, unit = "N*m*s/rad", description = "rotor friction" }}
+J_l = {{ value = 0.05, unit = "kg*m^2", description = "link inertia" }}
+B_l = {{ value = 0.2, unit = "N*m*s/rad", description = "link friction" }}
+K_t = {{ value = 300.0, unit = "N*m/rad", description = "torsion spring" }}
+B_t = {{ value = 0.05, unit = "N*m*s/rad", description = "torsion spring damping" }}
+N = {{ value = 50.0, unit = "1", description = "gear ratio", fixed = true }}
+
+[coordinates]
+theta_m = {{ unit = "rad", description = "motor angle" }}
+theta_l = {{ unit = "rad", description = "link angle" }}
+phi = {{ unit = "rad", description = "spring deflection" }}
+
+[energy]
+kinetic = "1/2*J_m*diff(theta_m)^2 + 1/2*J_l*diff(theta_l)^2"
+potential = "1/2*K_t*phi^2"
+dissipation = "1/2*B_m*diff(theta_m)^2 + 1/2*B_l*diff(theta_l)^2 + 1/2*B_t*diff(phi)^2"
+
+[constraints]
+spring = "phi - theta_m/N + theta_l"
+
+[inputs]
+tau_m = {{ unit = "N*m", acts_on = "theta_m", description = "motor torque" }}
+tau_ext = {{ unit = "N*m", acts_on = "theta_l", estimated = true, description = "external torque" }}
+
+[outputs]
+{outputs}
+
+[model]
+independent = ["theta_m", "theta_l"]
+measured = ["theta_m", "{second}"]
+
+[observer]
+sample_time = 5e-4
+
+[observer.sensors.theta_m]
+range = 6.283185307179586
+counts = 4096
+
+[observer.sensors.{second}]
+{sensor}
+
+[observer.noise.random_walk]
+tau_ext = 10.0
+'''
+
+#: The deflection encoder's step (rad): the torque sensor's is K_t times it.
+ROTARY_SENSED_STEP = 1e-5
+#: The torque sensor on the spring, in N*m.
+ROTARY_TORQUE_OUTPUT = ('tau_s = { value = "K_t*(theta_m/N - theta_l)", unit = "N*m", '
+                        'description = "torque sensor on the spring" }')
+
+
+def rotary_sensed(second="tau_s", outputs=ROTARY_TORQUE_OUTPUT, sensor=None):
+    """The rotary SEA with a deflection coordinate ``phi``, measured at ``theta_m``
+    and ``second`` (``phi``, or an ``[outputs]`` entry of ``outputs``: by default
+    the torque sensor ``tau_s = K_t*(theta_m/N - theta_l)`` with step
+    ``K_t * ROTARY_SENSED_STEP``); ``sensor`` is the second sensor's table body."""
+    if sensor is None:
+        step = ROTARY_SENSED_STEP * (1.0 if second == "phi" else 300.0)
+        sensor = f"step = {step!r}"
+    return _ROTARY_SENSED.format(outputs=outputs, second=second, sensor=sensor)
+
+
+__all__ += ["ROTARY_SENSED_STEP", "ROTARY_TORQUE_OUTPUT", "rotary_sensed"]
+
+
+# A rotary SEA whose output flange (a small inertia) sits on a stiff torsion bar
+# to the link: its mode is at 2270 Hz, the firmware runs at 1 kHz, and only the
+# motor and the flange have encoders.
+FLANGE = """
+[topology]
+name = "flange_joint"
+description = "Rotary SEA whose output flange sits on a stiff torsion bar to the link"
+
+[parameters]
+J_m = { value = 2.0e-5, unit = "kg*m^2", description = "rotor inertia" }
+B_m = { value = 1.0e-4, unit = "N*m*s/rad", description = "rotor friction" }
+N = { value = 50.0, unit = "1", description = "gear ratio", fixed = true }
+K_t = { value = 300.0, unit = "N*m/rad", description = "series torsion spring" }
+J_f = { value = 1.0e-4, unit = "kg*m^2", description = "flange inertia" }
+B_f = { value = 0.05, unit = "N*m*s/rad", description = "flange friction" }
+K_b = { value = 2.0e4, unit = "N*m/rad", description = "stiff torsion bar, flange to link" }
+J_l = { value = 0.05, unit = "kg*m^2", description = "link inertia" }
+B_l = { value = 0.2, unit = "N*m*s/rad", description = "link friction" }
+
+[coordinates]
+theta_m = { unit = "rad", description = "motor angle" }
+theta_f = { unit = "rad", description = "flange angle" }
+theta_l = { unit = "rad", description = "link angle" }
+
+[energy]
+kinetic = "1/2*J_m*diff(theta_m)^2 + 1/2*J_f*diff(theta_f)^2 + 1/2*J_l*diff(theta_l)^2"
+potential = "1/2*K_t*(theta_m/N - theta_f)^2 + 1/2*K_b*(theta_f - theta_l)^2"
+dissipation = "1/2*B_m*diff(theta_m)^2 + 1/2*B_f*diff(theta_f)^2 + 1/2*B_l*diff(theta_l)^2"
+
+[inputs]
+tau_m = { unit = "N*m", acts_on = "theta_m", description = "motor torque" }
+tau_ext = { unit = "N*m", acts_on = "theta_l", estimated = true, description = "external torque" }
+
+[model]
+independent = ["theta_m", "theta_f", "theta_l"]
+measured = ["theta_m", "theta_f"]
+
+[observer]
+sample_time = 1e-3
+
+[observer.sensors.theta_m]
+range = 6.283185307179586
+counts = 4096
+
+[observer.sensors.theta_f]
+range = 6.283185307179586
+bits = 16
+
+[observer.noise.random_walk]
+tau_ext = 10.0
+
+[observer.noise.input]
+tau_m = 1.0e-8
+"""
+
+# A rotary SEA whose compliant gearbox has an output with no inertia (theta_g is
+# left out of the kinetic energy): the gearbox spring K_g and the series spring
+# K_t are in series, K_g K_t/(K_g + K_t) = 200 N m/rad, and
+# theta_g = (2/3) theta_m/N + (1/3) theta_l. MASSLESS_GEAR_CONDENSED is that
+# condensation written by hand.
+_MASSLESS_GEAR = """
+[topology]
+name = "massless_gear"
+description = "Rotary SEA with a compliant gearbox whose output has no inertia"
+
+[parameters]
+J_m = {{ value = 2.0e-5, unit = "kg*m^2", description = "rotor inertia" }}
+B_m = {{ value = 1.0e-4, unit = "N*m*s/rad", description = "rotor friction" }}
+N = {{ value = 50.0, unit = "1", description = "gear ratio", fixed = true }}
+J_l = {{ value = 0.05, unit = "kg*m^2", description = "link inertia" }}
+B_l = {{ value = 0.2, unit = "N*m*s/rad", description = "link friction" }}
+{springs}
+
+[coordinates]
+theta_m = {{ unit = "rad", description = "motor angle" }}
+{gear}theta_l = {{ unit = "rad", description = "link angle" }}
+
+[energy]
+kinetic = "1/2*J_m*diff(theta_m)^2 + 1/2*J_l*diff(theta_l)^2{gear_kinetic}"
+potential = "{potential}"
+dissipation = "1/2*B_m*diff(theta_m)^2 + 1/2*B_l*diff(theta_l)^2{gear_damping}"
+
+[inputs]
+tau_m = {{ unit = "N*m", acts_on = "theta_m", description = "motor torque" }}
+tau_ext = {{ unit = "N*m", acts_on = "{ext_on}", estimated = true, description = "external torque" }}
+
+[model]
+independent = [{independent}]
+measured = ["theta_m", "theta_l"]
+
+[observer]
+sample_time = 5e-4
+
+[observer.sensors.theta_m]
+range = 6.283185307179586
+counts = 4096
+
+[observer.sensors.theta_l]
+range = 6.283185307179586
+bits = 14
+
+[observer.noise.random_walk]
+tau_ext = 10.0
+"""
+
+
+def massless_gear(gear_kinetic="", gear_damping="", ext_on="theta_l", gear_spring=True):
+    """The rotary SEA with a massless gearbox output ``theta_g`` (see above);
+    ``gear_kinetic``/``gear_damping`` add terms to its energies, ``ext_on``
+    moves the external torque, ``gear_spring=False`` leaves ``theta_g`` held by
+    nothing (the gearbox spring dropped)."""
+    springs = ('K_g = { value = 600.0, unit = "N*m/rad", description = "gearbox stiffness" }\n'
+               'K_t = { value = 300.0, unit = "N*m/rad", description = "series spring" }')
+    potential = ("1/2*K_g*(theta_m/N - theta_g)^2 + 1/2*K_t*(theta_g - theta_l)^2"
+                 if gear_spring else "1/2*K_t*(theta_m/N - theta_l)^2")
+    return _MASSLESS_GEAR.format(
+        springs=springs, potential=potential, ext_on=ext_on,
+        gear='theta_g = { unit = "rad", description = "gearbox output (no inertia)" }\n',
+        gear_kinetic=gear_kinetic, gear_damping=gear_damping,
+        independent='"theta_m", "theta_g", "theta_l"')
+
+
+MASSLESS_GEAR = massless_gear()
+MASSLESS_GEAR_CONDENSED = _MASSLESS_GEAR.format(
+    springs='K_e = { value = 200.0, unit = "N*m/rad", description = "K_g, K_t in series" }',
+    potential="1/2*K_e*(theta_m/N - theta_l)^2", ext_on="theta_l", gear="",
+    gear_kinetic="", gear_damping="", independent='"theta_m", "theta_l"')
+
+# Two masses on a spring k_s (and a damper c_s) between them, the first driven by
+# f_u, the second pushed by the estimated F_e; ``ground`` adds a spring (and a
+# damper) from the first to the ground. Without it the fast mode's eigenvalue
+# has modulus exactly
+# sqrt(k_s (1/m_1 + 1/m_2)) (with any damping c_s below critical).
+_TWO_MASS = """
+[topology]
+name = "two_mass"
+[parameters]
+m_1 = {{ value = {m_1!r}, unit = "kg" }}
+m_2 = {{ value = {m_2!r}, unit = "kg" }}
+k_s = {{ value = {k!r}, unit = "N/m" }}
+c_s = {{ value = {c!r}, unit = "N*s/m" }}
+k_0 = {{ value = {ground!r}, unit = "N/m" }}
+c_0 = {{ value = 1.0, unit = "N*s/m" }}
+[coordinates]
+x_1 = {{ unit = "m" }}
+x_2 = {{ unit = "m" }}
+[energy]
+kinetic = "1/2*m_1*diff(x_1)^2 + 1/2*m_2*diff(x_2)^2"
+potential = "1/2*k_s*(x_2 - x_1)^2{ground_term}"
+dissipation = "1/2*c_s*(diff(x_2) - diff(x_1))^2{ground_damping}"
+[inputs]
+f_u = {{ unit = "N", acts_on = "x_1" }}
+F_e = {{ unit = "N", acts_on = "x_2", estimated = true }}
+[model]
+independent = ["x_1", "x_2"]
+measured = ["x_1", "x_2"]
+[observer]
+sample_time = {sample_time!r}
+{extra}
+[observer.sensors.x_1]
+step = 1e-6
+[observer.sensors.x_2]
+step = 1e-6
+[observer.noise.random_walk]
+F_e = 1.0
+[observer.noise.input]
+f_u = 1.0e-6
+"""
+
+
+def two_mass(m_1=1.0, m_2=0.01, k=1.0e5, c=1.0, ground=0.0, sample_time=1e-3, extra=""):
+    """The two-mass chain above; ``extra`` is TOML added to ``[observer]``."""
+    return _TWO_MASS.format(m_1=m_1, m_2=m_2, k=k, c=c, ground=float(ground or 1.0),
+                            ground_term=" + 1/2*k_0*x_1^2" if ground else "",
+                            ground_damping=" + 1/2*c_0*diff(x_1)^2" if ground else "",
+                            sample_time=sample_time, extra=extra)
+
+
+__all__ += ["FLANGE", "MASSLESS_GEAR", "MASSLESS_GEAR_CONDENSED", "massless_gear", "two_mass"]
+
+
+# A three-mass chain: motor, gearbox output and link, two torsion springs; the
+# second spring's deflection d_2 is a coordinate (a torque sensor on it).
+_THREE_MASS = '''
+[topology]
+name = "three_mass"
+description = "motor, gearbox output and link on two torsion springs"
+
+[parameters]
+J_m = {{ value = 2.0e-5, unit = "kg*m^2", description = "rotor inertia" }}
+B_m = {{ value = 1.0e-4, unit = "N*m*s/rad", description = "rotor friction" }}
+J_g = {{ value = 1.0e-3, unit = "kg*m^2", description = "gearbox output inertia" }}
+B_g = {{ value = 1.0e-3, unit = "N*m*s/rad", description = "gearbox friction" }}
+J_l = {{ value = 0.05, unit = "kg*m^2", description = "link inertia" }}
+B_l = {{ value = 0.2, unit = "N*m*s/rad", description = "link friction" }}
+K_1 = {{ value = 2000.0, unit = "N*m/rad", description = "gearbox stiffness" }}
+K_2 = {{ value = 300.0, unit = "N*m/rad", description = "torsion spring" }}
+N = {{ value = 50.0, unit = "1", description = "gear ratio", fixed = true }}
+
+[coordinates]
+theta_m = {{ unit = "rad", description = "motor angle" }}
+theta_g = {{ unit = "rad", description = "gearbox output angle" }}
+theta_l = {{ unit = "rad", description = "link angle" }}
+d_2 = {{ unit = "rad", description = "torsion spring deflection" }}
+
+[energy]
+kinetic = "1/2*J_m*diff(theta_m)^2 + 1/2*J_g*diff(theta_g)^2 + 1/2*J_l*diff(theta_l)^2"
+potential = "1/2*K_1*(theta_m/N - theta_g)^2 + 1/2*K_2*d_2^2"
+dissipation = "1/2*B_m*diff(theta_m)^2 + 1/2*B_g*diff(theta_g)^2 + 1/2*B_l*diff(theta_l)^2"
+
+[constraints]
+spring = "d_2 - theta_g + theta_l"
+
+[inputs]
+tau_m = {{ unit = "N*m", acts_on = "theta_m", description = "motor torque" }}
+tau_ext = {{ unit = "N*m", acts_on = "theta_l", estimated = true, description = "external torque" }}
+
+[model]
+independent = ["theta_m", "theta_g", "theta_l"]
+measured = [{measured}]
+
+[observer]
+sample_time = 5e-4
+
+{sensors}
+[observer.noise.random_walk]
+tau_ext = 10.0
+
+[observer.noise.input]
+tau_m = 1.0e-6
+'''
+
+_THREE_MASS_SENSORS = {
+    "theta_m": "range = 6.283185307179586\ncounts = 4096",
+    "theta_g": "range = 6.283185307179586\nbits = 14",
+    "theta_l": "range = 6.283185307179586\nbits = 14",
+    "d_2": "range = 0.05\nbits = 14",
+}
+
+
+def three_mass(measured=("theta_m", "d_2")):
+    """The three-mass chain measured at ``measured`` (coordinates among theta_m,
+    theta_g, theta_l and the second spring's deflection d_2)."""
+    sensors = "".join(f"[observer.sensors.{c}]\n{_THREE_MASS_SENSORS[c]}\n\n" for c in measured)
+    return _THREE_MASS.format(measured=", ".join(f'"{c}"' for c in measured), sensors=sensors)
+
+
+def measured_only(text, measured, unmeasured):
+    """``text`` (a topology with one ``measured = [...]`` line) measuring only
+    ``measured``; the sensor tables of the coordinates ``unmeasured`` are
+    removed (a table runs to the next blank line)."""
+    import re
+
+    text = re.sub(r"(?m)^measured\s*=\s*\[[^\]]*\]",
+                  "measured = [" + ", ".join(f'"{c}"' for c in measured) + "]", text, count=1)
+    for name in unmeasured:
+        text = re.sub(rf"(?ms)^\[observer\.sensors\.{name}\]\n.*?(?:\n\n|\Z)", "", text)
+    return text
+
+
+__all__ += ["three_mass", "measured_only"]
+
+
+def damped_gear(damper="1/2*B_g*(diff(theta_m)/N - diff(theta_g))^2", B_g=0.5,
+                ext_on="theta_l"):
+    """The rotary SEA with a massless gearbox output ``theta_g`` (see above) whose
+    gearbox spring K_g has a damper ``B_g`` across it (``damper``, a dissipation
+    term): ``theta_g`` is a first-order state. By hand, with ``x = [theta_m,
+    theta_g, theta_l, theta_m_dot, theta_l_dot, tau_ext]``::
+
+        theta_g' = theta_m'/N + (K_g/B_g)(theta_m/N - theta_g) - (K_t/B_g)(theta_g - theta_l)
+        J_m theta_m'' = tau_m - B_m theta_m' - (K_t/N)(theta_g - theta_l)
+        J_l theta_l'' = tau_ext - B_l theta_l' + K_t (theta_g - theta_l)
+
+    (the massless node passes the series spring's torque to the motor)."""
+    springs = ('K_g = { value = 600.0, unit = "N*m/rad", description = "gearbox stiffness" }\n'
+               'K_t = { value = 300.0, unit = "N*m/rad", description = "series spring" }\n'
+               f'B_g = {{ value = {B_g!r}, unit = "N*m*s/rad", description = "gearbox damping" }}')
+    potential = "1/2*K_g*(theta_m/N - theta_g)^2 + 1/2*K_t*(theta_g - theta_l)^2"
+    return _MASSLESS_GEAR.format(
+        springs=springs, potential=potential, ext_on=ext_on,
+        gear='theta_g = { unit = "rad", description = "gearbox output (no inertia)" }\n',
+        gear_kinetic="", gear_damping=f" + {damper}",
+        independent='"theta_m", "theta_g", "theta_l"')
+
+
+__all__ += ["damped_gear"]
+
+
+def two_node_gear():
+    """The rotary SEA with two massless nodes ``theta_a``, ``theta_b`` in the
+    gearbox (springs K_g, K_g, K_t in series) and a damper between the nodes
+    only: their damping block is singular (the nodes' sum has no rate)."""
+    springs = ('K_g = { value = 600.0, unit = "N*m/rad", description = "gearbox stiffness" }\n'
+               'K_t = { value = 300.0, unit = "N*m/rad", description = "series spring" }\n'
+               'B_g = { value = 0.5, unit = "N*m*s/rad", description = "node damper" }')
+    potential = ("1/2*K_g*(theta_m/N - theta_a)^2 + 1/2*K_g*(theta_a - theta_b)^2"
+                 " + 1/2*K_t*(theta_b - theta_l)^2")
+    return _MASSLESS_GEAR.format(
+        springs=springs, potential=potential, ext_on="theta_l",
+        gear=('theta_a = { unit = "rad", description = "first node (no inertia)" }\n'
+              'theta_b = { unit = "rad", description = "second node (no inertia)" }\n'),
+        gear_kinetic="", gear_damping=" + 1/2*B_g*(diff(theta_a) - diff(theta_b))^2",
+        independent='"theta_m", "theta_a", "theta_b", "theta_l"')
+
+
+__all__ += ["two_node_gear"]

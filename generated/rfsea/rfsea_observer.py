@@ -36,13 +36,17 @@ import numpy as np
 __all__ = ["TS", "STATES", "INPUTS", "MEASURED", "ESTIMATED", "AD", "BD", "C", "L",
            "EFO_AF", "EFO_BF", "EFO_G", "EFO_H", "LIMITS", "KF_REST", "KF_BOUND", "EFO_REST",
            "EFO_STATIC", "EFO_BOUND", "STATUS_MEASUREMENT", "STATUS_INPUT", "STATUS_RANGE",
-           "STATUS_STATE", "KalmanFilter", "ExternalForceObserver", "estimate"]
+           "STATUS_STATE", "OBSERVERS", "OMITTED", "KalmanFilter", "ExternalForceObserver",
+           "estimate"]
 
 TS = 0.001
 STATES = ("theta_m", "x_s", "theta_m_dot", "x_s_dot", "F_ext", )
 INPUTS = ("tau_m", )
 MEASURED = ("theta_m", "x_s", )
 ESTIMATED = ("F_ext", )
+#: the observers this module has, and why one is left out
+OBSERVERS = ("kf", "efo", )
+OMITTED = {}
 STATUS_MEASUREMENT = 1
 STATUS_INPUT = 2
 STATUS_RANGE = 4
@@ -271,13 +275,16 @@ _KERNEL = {}
 
 
 def _kernel():
-    """Impulse responses from [measured..., inputs...] to [KF, EFO] estimates."""
+    """Impulse responses from [measured..., inputs...] to [KF, EFO] estimates
+    (the KF's alone in a module without an EFO)."""
     if not _KERNEL:
-        kf, efo = _kf_responses(), _efo_responses()
+        kf = _kf_responses()
+        efo = _efo_responses() if "efo" in OBSERVERS else kf[:0]
         taps = max(len(kf), len(efo))
-        h = np.zeros((taps, 2, kf.shape[2]))
+        h = np.zeros((taps, len(OBSERVERS), kf.shape[2]))
         h[: len(kf), 0, :] = kf[:, 0, :]
-        h[: len(efo), 1, : efo.shape[2]] = efo[:, 0, :]
+        if len(OBSERVERS) > 1:
+            h[: len(efo), 1, : efo.shape[2]] = efo[:, 0, :]
         _KERNEL["h"] = h
     return _KERNEL["h"]
 
@@ -322,5 +329,5 @@ def estimate(tau_m, theta_m, x_s):
     measured = np.array(logs[1:])
     if not (np.all(np.isfinite(measured)) and np.all(np.isfinite(inputs))):
         raise ValueError("estimate() needs finite logs; use the classes to skip bad samples")
-    kf, efo = _convolve(_kernel(), np.vstack([measured, inputs]))
-    return kf, efo
+    kf, *efo = _convolve(_kernel(), np.vstack([measured, inputs]))
+    return kf, (efo[0] if efo else None)

@@ -340,6 +340,17 @@ def control_signals(model: Model, designs: Designs, spec: ControlSpec | None = N
     if not model.inputs:
         raise ControlError(model.path, "inputs", "the controller needs a known input (an "
                            f"actuator); topology {model.name} has none")
+    if designs.efo is None:
+        # The controller feeds back the spring force and the load position, and
+        # its impedance law uses the load's mass and damping: all read from the
+        # measured coordinates through the EFO's model inverse. Without that
+        # inverse the sensors do not determine them; feeding back the KF estimate
+        # instead would be another controller, whose loop (with the filter's
+        # dynamics inside it) the stability checks here do not cover.
+        raise ControlError(model.path, "model.measured", "the controller reads the spring "
+                           "force, the load position and the load's dynamics through the "
+                           "EFO's model inverse, which these sensors do not determine "
+                           "(no EFO)")
     load, c_load = _load_row(model)
     M_load, B_load = load_dynamics(model, designs)
     return Signals(sample_time=designs.kalman.sample_time, load=load, c_load=c_load,

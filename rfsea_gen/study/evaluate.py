@@ -271,15 +271,17 @@ def _row(base: dict, study: Study, draw: int, status: str, reason: str, result=N
     if result is None:
         return row
     keep = result.t >= (result.settle if hasattr(result, "settle") else result.case.settle)
-    finite = all(np.all(np.isfinite(e)) for _, e in result.estimates.items())
+    # an observer the sensors do not allow (no EFO) keeps its NaN columns
+    finite = all(np.all(np.isfinite(e)) for _, e in result.estimates.present())
     if not finite:
         row.update(status="failed", reason="an estimate is not finite")
         return row
-    for key, estimate in result.estimates.items():
+    for key, estimate in result.estimates.present():
         error = (estimate - result.true_force)[keep]
         row[f"rms.{key}"] = float(np.sqrt(np.mean(error ** 2))) if error.size else math.nan
         row[f"peak.{key}"] = float(np.max(np.abs(error))) if error.size else math.nan
     T = designs.kalman.sample_time
     row["kf.slowest_pole_hz"] = _slowest_hz(designs.kalman.poles, T)
-    row["efo.slowest_pole_hz"] = _slowest_hz(designs.efo.poles, T)
+    if designs.efo is not None:
+        row["efo.slowest_pole_hz"] = _slowest_hz(designs.efo.poles, T)
     return row
