@@ -382,22 +382,75 @@ def _estimate_lines(rms, mean=None, unit=""):
         yield text
 
 
+def _positive_option(option, text, nyquist=None):
+    """A finite number >= 0 (> 0 and below ``nyquist`` for a frequency) from ``text``."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value < 0 or (nyquist is not None and value == 0):
+        raise UsageError(option, text, "expected a finite number"
+                         + (" above 0" if nyquist is not None else " at least 0"))
+    if nyquist is not None and value >= nyquist:
+        raise UsageError(option, text, f"must be below half the sample rate ({nyquist:g} Hz)")
+    return value
+
+
+def _simulation_cases(args, act) -> dict:
+    """The open-loop cases of ``act``: the paper's for a file with a named application
+    (``[control.stage]``), else scaled from the plant; with the options'
+    force amplitude and frequency."""
+    from dataclasses import replace
+
+    from .simulate import default_cases
+
+    control = act.topology.control
+    cases = default_cases(act.observers, control is not None and control.stage is not None)
+    changes = {}
+    if args.force_amplitude is not None:
+        changes["force_amplitude"] = _positive_option("--force-amplitude", args.force_amplitude)
+    if args.force_hz is not None:
+        nyquist = 0.5 / act.observers.kalman.sample_time
+        hz = changes["force_hz"] = _positive_option("--force-hz", args.force_hz, nyquist)
+        if hz < _SLOWEST_FORCE_HZ:
+            raise UsageError("--force-hz", args.force_hz, f"must be at least "
+                             f"{_SLOWEST_FORCE_HZ:g} Hz (three periods in at most "
+                             f"{3 / _SLOWEST_FORCE_HZ:g} s)")
+    return {name: replace(case, **changes, duration=max(case.duration,
+                                                        3.0 / changes.get("force_hz", math.inf)))
+            for name, case in cases.items()}
+
+
+#: The slowest ``--force-hz``: a run spans three periods of the force, at most 600 s.
+_SLOWEST_FORCE_HZ = 0.005
+
+
+def _force_label(act, plant) -> str:
+    """The estimated input's description, when the plant's first estimated input is it."""
+    name = act.model.estimated[0]
+    if plant.estimated[:1] != (name,):
+        return ""
+    return next((u.description for u in act.topology.inputs if u.name == name), "")
+
+
 def cmd_simulate(args) -> int:
-    from .simulate import CASES, figure, simulate
+    from .simulate import figure, simulate
 
     if args.plot:
         _plot_path(args.plot)
     act = _load(args.topology, args.param)
     designs = act.observers
     plant = _load(args.plant).model if args.plant else designs.model
+    all_cases = _simulation_cases(args, act)
     if args.control or args.profile or args.impedance:
-        return _simulate_closed_loop(args, act, plant)
-    cases = list(CASES) if args.case == "all" else [args.case]
+        return _simulate_closed_loop(args, act, plant, all_cases)
+    cases = list(all_cases) if args.case == "all" else [args.case]
     results = {}
+    label = _force_label(act, plant)
     for c in cases:
         with progress_bar(f"simulate {c}", enabled=not args.json, unit="sample") as bar:
-            results[c] = simulate(designs, plant, CASES[c], progress=bar,
-                                  integrator=args.integrator or "exact")
+            results[c] = simulate(designs, plant, all_cases[c], progress=bar,
+                                  integrator=args.integrator or "exact", label=label)
     force_unit = act.topology.unit_text(designs.model.estimated[0])
     if args.plot:
         _save_plot(figure(results, f"observers: {designs.model.name}, plant: {plant.name}"),
@@ -418,7 +471,7 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-def _simulate_closed_loop(args, act, plant) -> int:
+def _simulate_closed_loop(args, act, plant, cases=None) -> int:
     """``simulate --control/--profile``: the file's application (its stage's axes,
     or one axis) under control; ``open`` mode needs no controller design."""
     from .errors import ControlError
@@ -446,7 +499,7 @@ def _simulate_closed_loop(args, act, plant) -> int:
         raise UsageError("--profile", prof_name, f"not a profile of {args.topology} (one of "
                          f"{', '.join(profile_names(signals))}, or a FILE.csv with columns t, "
                          f"{signals.force})")
-    prof = profile(prof_name, signals)
+    prof = profile(prof_name, signals, cases)
     return _report_closed_loop(args, act, plant, signals, m, prof)
 
 
@@ -823,6 +876,13 @@ def build_parser() -> argparse.ArgumentParser:
                      help="custom impedance for the impedance modes, in the estimated "
                           "input's units (checked for stability); write a value list that "
                           "starts with a minus as --impedance=-1,0,0")
+    sim.add_argument("--force-amplitude", metavar="VALUE",
+                     help="the cases' external force amplitude, in the estimated input's unit "
+                          "(default: the paper's for a file with a [control.stage], else the "
+                          "spread of its random walk in a second)")
+    sim.add_argument("--force-hz", metavar="HZ",
+                     help="the cases' external force frequency (default 1 Hz, at most a "
+                          "tenth of the plant's lowest resonance)")
     sim.add_argument("--integrator", choices=INTEGRATORS,
                      help="plant integration: exact discretisation (default) or solve_ivp "
                           "per sample (the reference, about 100 times slower)")

@@ -85,7 +85,21 @@ def _symbols(d: Derivation):
 
 
 def dynamics(d: Derivation) -> ca.Function:
-    """``f(x, u, p) -> x'``: the (possibly nonlinear) augmented dynamics."""
+    """``f(x, u, p) -> x'``: the (possibly nonlinear) augmented dynamics.
+
+    Raises
+    ------
+    ValueError
+        For a model with massless coordinates: its accelerations are not
+        defined (the numeric :class:`~rfsea_gen.model.Model` condenses them).
+    """
+    from .model import massless_coordinates
+
+    massless = massless_coordinates(d)
+    if massless:
+        names = ", ".join(d.independent_coordinates[i].name for i in massless)
+        raise ValueError(f"({names}) have no inertia: the reference dynamics need every "
+                         "coordinate's acceleration; use the condensed numeric model")
     x, u, p, mapping, independent = _symbols(d)
     mass, rest = d.acceleration_form()
     n = len(independent)
@@ -98,13 +112,10 @@ def dynamics(d: Derivation) -> ca.Function:
 
 
 def outputs(d: Derivation) -> ca.Function:
-    """``h(x, p) -> y``: the measured coordinates (dependent ones through the constraints)."""
+    """``h(x, p) -> y``: the measured signals (dependent coordinates through the
+    constraints, ``[outputs]`` through their expressions)."""
     x, _, p, mapping, _ = _symbols(d)
-    top = d.topology
-    values = []
-    for name in d.outputs:
-        c = top.coordinate(name)
-        values.append(to_casadi(d.dependent_solution.get(c.symbol, c.symbol), mapping))
+    values = [to_casadi(d.measured_expression(name), mapping) for name in d.outputs]
     return ca.Function("h", [x, p], [ca.vertcat(*values)], ["x", "p"], ["y"])
 
 

@@ -44,6 +44,7 @@ Kalman filter (the paper's (35)-(37))
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from math import comb
 
@@ -179,15 +180,59 @@ def design(topology: Topology, model: Model) -> Designs:
     fail = _failer(topology)
     _check_sample_time(model, spec, fail)
     kalman = design_kalman(model, spec, fail)
+    inverse_model, notes = model, kalman.notes
     try:
         operator = inverse_operator(model)
     except NoInverse as why:
         reason = why.message
-        static = static_estimate_row(model)
-        return Designs(model, spec, kalman, None, notes=kalman.notes + (f"no EFO: {reason}",),
-                       omitted={"efo": reason}, static=static)
-    efo = design_efo(model, spec, fail, operator)
-    return Designs(model, spec, kalman, efo, notes=kalman.notes, static=efo.static_row)
+        inverse_model, note = _quasi_static_model(model, spec)
+        try:
+            operator = inverse_operator(inverse_model) if note else None
+        except NoInverse:
+            operator = None
+        if operator is None:
+            static = static_estimate_row(model)
+            return Designs(model, spec, kalman, None, notes=notes + (f"no EFO: {reason}",),
+                           omitted={"efo": reason}, static=static)
+        notes += (note,)
+    efo = design_efo(inverse_model, spec, fail, operator)
+    return Designs(model, spec, kalman, efo, notes=notes, static=efo.static_row)
+
+
+def _quasi_static_model(model: Model, spec: ObserverSpec):
+    """The model with the coordinates the residualised fast modes mostly move held
+    quasi-statically (Guyan's static condensation), for the EFO's inverse, and a
+    note; ``(model, None)`` when nothing is residualised or it cannot be done.
+
+    With a stiff bar between a small flange and the link, the flange follows
+    the link and the spring statically: the encoders of motor and flange then
+    determine what the inverse model reads, though not every coordinate of the
+    full model. The condensation is exact at DC, like the residualisation; a
+    slave coordinate an input acts on would make the coordinates read the
+    input, so then nothing is condensed.
+    """
+    independent = list(model.states[: model.n_dof])
+    slaves = sorted({independent.index(m.coordinate) for m in reduction.fast_modes(model, spec)
+                     if m.coordinate in independent})
+    masters = [i for i in range(model.n_dof) if i not in slaves]
+    if not slaves or not masters or getattr(model, "n_plant_states", 2 * model.n_dof) \
+            != 2 * model.n_dof or np.any(model.forcing[slaves]):
+        return model, None
+    K = model.stiffness
+    try:
+        static = -np.linalg.solve(K[np.ix_(slaves, slaves)], K[np.ix_(slaves, masters)])
+    except np.linalg.LinAlgError:
+        return model, None
+    T = np.zeros((model.n_dof, len(masters)))
+    T[masters] = np.eye(len(masters))
+    T[slaves] = static
+    condensed = dataclasses.replace(
+        model, mass=T.T @ model.mass @ T, damping=T.T @ model.damping @ T,
+        stiffness=T.T @ K @ T, forcing=T.T @ model.forcing, embedding=model.embedding @ T,
+        states=tuple(independent[i] for i in masters) + tuple(model.states[model.n_dof:]))
+    names = ", ".join(independent[i] for i in slaves)
+    return condensed, (f"EFO: designed with ({names}) quasi-static, as the Kalman filter's "
+                       "reduction holds it")
 
 
 def observer_model(model: Model, spec: ObserverSpec) -> reduction.StateSpace:
@@ -402,6 +447,10 @@ def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
     W, R = _covariances(ss, spec, fail)
     Qd = van_loan(ss.A, W, T)
     C = ss.C
+    held = held_inputs(ss, T)
+    notes = _feedthrough_note(ss, held)
+    if held:
+        Ad, Bd, C, Qd, W, ss = _with_held_inputs(ss, held, Ad, Bd, C, Qd, W, model.units)
     mode = _undetectable_mode(Ad, C, ss.states)
     if mode:
         fail("model.measured", f"the model is not detectable from ({', '.join(model.outputs)}): "
@@ -424,20 +473,80 @@ def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
         fail("observer.noise", _slow_pole(Ad, closed, P, ss.states, T))
     return KalmanDesign(T, Ad, Bd, C, Qd, R, P, M, poles, W=W, states=tuple(ss.states),
                         state_units=tuple(ss.state_units), basis=ss.basis,
-                        notes=tuple(ss.notes) + _feedthrough_note(ss))
+                        notes=tuple(ss.notes) + notes)
 
 
-def _feedthrough_note(ss) -> tuple:
-    """A note when the observer model feeds known inputs through to the outputs
-    (a residualised fast mode's quasi-static response): the generated filter
-    predicts ``y = C x`` and leaves that term out, so say how large it is."""
-    D = np.asarray(ss.D, dtype=float)
+def _feedthrough_note(ss, held) -> tuple:
+    """A note when the filter leaves out a feedthrough too small to carry."""
+    D = np.asarray(ss.D, dtype=float).copy()
+    D[:, held] = 0.0
     if not D.size or not np.any(D):
         return ()
     i, j = np.unravel_index(int(np.argmax(np.abs(D))), D.shape)
-    return (f"the filter leaves out the feedthrough of ({', '.join(ss.inputs)}) into "
-            f"({', '.join(ss.outputs)}) that the reduction makes: at most {abs(D[i, j]):.3g} "
-            f"of {ss.outputs[i]} per unit of {ss.inputs[j]}",)
+    return (f"the filter leaves out the feedthrough of {ss.inputs[j]} into {ss.outputs[i]} "
+            f"that the reduction makes ({abs(D[i, j]):.3g} per unit), below "
+            f"{FEEDTHROUGH_FRACTION:g} of its response at a quarter of the sample rate",)
+
+
+#: A known input's feedthrough ``D`` into the outputs is carried by the filter
+#: (as a held-input state) when it is more than this fraction of that input's
+#: response at a quarter of the sample rate; below it the filter leaves it out
+#: and a note says how large it is. (A motor torque seen through a residualised
+#: flange mode is a few 1e-6 of its response; a torque acting on the
+#: residualised inertia itself is of the order of its whole response.)
+FEEDTHROUGH_FRACTION = 1e-3
+
+
+def held_inputs(ss, T: float) -> list:
+    """Indices of the known inputs that ``ss`` feeds through to its outputs.
+
+    A residualised fast mode follows the inputs quasi-statically, so the
+    reduced outputs read them directly: ``y = C x + D u``. A sample
+    ``y[k]`` then sees the input held since sample ``k - 1``.
+    """
+    D = np.asarray(ss.D, dtype=float)
+    if not D.size or not np.any(D):
+        return []
+    w = np.pi / (2 * T)
+    G = ss.C @ np.linalg.solve(1j * w * np.eye(ss.n_states) - ss.A, ss.B) + D
+    scale = np.maximum(np.abs(G).max(axis=0), 1e-300)
+    return [j for j in range(D.shape[1])
+            if np.abs(D[:, j]).max() > FEEDTHROUGH_FRACTION * scale[j]]
+
+
+def _with_held_inputs(ss, held, Ad, Bd, C, Qd, W, units):
+    """The discrete model with a state ``<input>_held`` per fed-through known input,
+    inserted before the estimated inputs: ``h[k+1] = u[k]`` and
+    ``y[k] = C x[k] + D h[k]``, exact for inputs held over each sample (the
+    sample ``y[k]`` is taken while ``u[k-1]`` is applied)."""
+    n, k = ss.n_states, len(held)
+    at = n - len(ss.estimated)
+    order = list(range(at)) + list(range(n, n + k)) + list(range(at, n))
+
+    def grow(X, rows=True, cols=True):
+        out = np.zeros(((n + k) if rows else X.shape[0], (n + k) if cols else X.shape[1]))
+        out[(slice(0, n) if rows else slice(None)), (slice(0, n) if cols else slice(None))] = X
+        return out[np.ix_(order if rows else range(out.shape[0]),
+                          order if cols else range(out.shape[1]))]
+
+    Ad_h, Qd_h, W_h = grow(Ad), grow(Qd), grow(W)
+    Bd_h = grow(Bd, cols=False)
+    C_h = grow(C, rows=False)
+    for i, j in enumerate(held):
+        Bd_h[at + i, j] = 1.0
+        C_h[:, at + i] = ss.D[:, j]
+    names = tuple(f"{ss.inputs[j]}_held" for j in held)
+    fed = [y for i, y in enumerate(ss.outputs) if np.any(ss.D[i, held])]
+    reduced = dataclasses.replace(
+        ss, states=ss.states[:at] + names + ss.states[at:],
+        state_units=ss.state_units[:at] + tuple(units.get(ss.inputs[j], "") for j in held)
+        + ss.state_units[at:],
+        basis=np.hstack([ss.basis[:, :at], np.zeros((ss.basis.shape[0], k)), ss.basis[:, at:]]),
+        notes=tuple(ss.notes) + (f"the filter holds ({', '.join(ss.inputs[j] for j in held)}) "
+                                 f"as the states ({', '.join(names)}): the reduction feeds "
+                                 f"them through to ({', '.join(fed)}), and a sample sees "
+                                 "the input held since the previous one",))
+    return Ad_h, Bd_h, C_h, Qd_h, W_h, reduced
 
 
 def _slow_pole(Ad, closed, P, states, T) -> str:

@@ -73,7 +73,7 @@ from .errors import DataError, DesignError
 from .identify import Identification, _fitted, estimate_lines, fit_parameters
 from .lagrange import Derivation
 from .model import Model, numeric_model
-from .observers import design_kalman, zoh
+from .observers import design_kalman
 
 __all__ = ["Predictor", "identify_log", "log_lines", "lti_response", "BLOCK",
            "JITTER_TOLERANCE", "TOLERANCE"]
@@ -254,16 +254,10 @@ class Predictor:
         if fail is None:
             def fail(key, message):
                 raise DesignError(self.derivation.topology.path, key, message)
-        A, B, _ = m.plant_state_space()
-        n = m.n_plant_states
-        known = [m.all_inputs.index(u) for u in m.inputs]
-        plant = dataclasses.replace(m, A=A, B=B[:, known], C=m.C[:, :n], states=m.states[:n],
-                                    estimated=())
-        kf = design_kalman(plant, self.spec, fail)
-        forces = [m.all_inputs.index(u) for u in (*self.logged, *self.constant)]
-        _, Bf = zoh(A, B[:, forces], kf.sample_time)
+        kf, Bd, Bf, D = self._filter(m, fail)
+        n = kf.Ad.shape[0]
         K = kf.Ad @ kf.M
-        C, D = kf.C, m.D
+        C = kf.C
         F = kf.Ad - K @ C
         n_y, n_l = len(self.outputs), len(self.logged)
         S = C @ kf.P @ C.T + kf.R
@@ -272,7 +266,7 @@ class Predictor:
         H = -whiten @ C
         # the whitened innovations, and their responses to the initial state and to a
         # constant unlogged external force: both fitted by linear least squares
-        G = np.hstack([kf.Bd - K @ D, Bf[:, :n_l], K])
+        G = np.hstack([Bd - K @ D, Bf[:, :n_l], K])
         J = whiten @ np.hstack([-D, np.zeros((n_y, n_l)), np.eye(n_y)])
         e, O = lti_response(F, G, H, J, self.w, free=True)
         regressors = O.reshape(-1, n)
@@ -287,6 +281,33 @@ class Predictor:
         aa = aa / np.outer(scale, scale) + RIDGE * np.eye(len(aa))
         best = np.linalg.solve(aa, ab / scale) / scale
         return e + _product(regressors, best).reshape(e.shape), chol
+
+    def _filter(self, m: Model, fail):
+        """The plant's Kalman filter at ``m`` and, on the filter's own states, the
+        known inputs' and the external forces' discrete columns and the known
+        inputs' feedthrough: ``(kf, Bd, Bf, D)``.
+
+        The filter is designed on the plant with the logged and the constant
+        external forces as further inputs without noise, so whatever the
+        design's reductions do to the plant (leave out an unobservable rigid
+        body, residualise a fast mode) they do to the forces' columns too; the
+        innovations and the initial state then live on ``kf.states``. A
+        reduced filter reads no feedthrough (it carries what it keeps as held
+        inputs), an unreduced one the model's.
+        """
+        A, B, _ = m.plant_state_space()
+        n = m.n_plant_states
+        forces = (*self.logged, *self.constant)
+        columns = [m.all_inputs.index(u) for u in (*m.inputs, *forces)]
+        plant = dataclasses.replace(m, A=A, B=B[:, columns], C=m.C[:, :n], states=m.states[:n],
+                                    inputs=(*m.inputs, *forces), estimated=(),
+                                    D=np.zeros((len(self.outputs), len(columns))))
+        kf = design_kalman(plant, self.spec, fail)
+        n_u = len(m.inputs)
+        Bd, Bf = kf.Bd[:, :n_u], kf.Bd[:, n_u:]
+        full = kf.Ad.shape[0] == n and (kf.basis is None or np.allclose(kf.basis, np.eye(n)))
+        D = m.D if full else np.zeros((len(self.outputs), n_u))
+        return kf, Bd, Bf, D
 
     def residual(self, values) -> np.ndarray:
         """The fit's residual at ``values`` (see the module docstring); NaN where

@@ -128,16 +128,16 @@ def _share(ctl: Signals) -> float:
     return ctl.stage.second_share if ctl.stage is not None else 0.0
 
 
-def _paper(name: str, ctl: Signals) -> Profile:
-    """The case ``name`` on the first axis, the stage's share a quarter period later
-    on a second."""
-    case = CASES[name]
+def _paper(name: str, ctl: Signals, cases=None) -> Profile:
+    """The case ``name`` of ``cases`` (default :data:`~rfsea_gen.simulate.CASES`) on
+    the first axis, the stage's share a quarter period later on a second."""
+    case = (cases or CASES)[name]
     w = 2 * np.pi * case.force_hz
     share = _share(ctl)
-    text = f"external force {case.force_amplitude:g} {ctl.units.force} at {case.force_hz:g} Hz"
+    text = f"{ctl.force}: {case.force_amplitude:g} {ctl.units.force} at {case.force_hz:g} Hz"
     if case.torque_amplitude:
-        text += (f" and {case.torque_amplitude:g} {ctl.units.command} at {case.torque_hz:g} Hz "
-                 f"on {ctl.command}")
+        text += (f" and {ctl.command}: {case.torque_amplitude:g} {ctl.units.command} at "
+                 f"{case.torque_hz:g} Hz")
     forces = {ctl.axes[0]: case.force}
     for axis in ctl.axes[1:]:
         forces[axis] = (lambda t: share * case.force_amplitude * np.cos(w * np.asarray(t, float)))
@@ -169,13 +169,18 @@ def profile_names(ctl: Signals) -> tuple[str, ...]:
     """The named profiles a controller's application has: the cases always,
     ``push`` and ``stepping`` when its stage describes them."""
     stage = ctl.stage
-    return (("paper-1", "paper-2") + (("push",) if stage and stage.push_speed else ())
+    push = stage and stage.push_speed and np.isfinite(ctl.load_mass + ctl.load_damping)
+    return (("paper-1", "paper-2") + (("push",) if push else ())
             + (("stepping",) if stage and stage.stepping else ()))
 
 
-def profile(name: str, ctl: Signals) -> Profile:
+def profile(name: str, ctl: Signals, cases=None) -> Profile:
     """A named external-force profile (one of :func:`profile_names`), or a CSV file
     (any name ending in .csv), for the axes of ``ctl``'s application.
+
+    ``cases`` are the sinusoidal cases ``paper-1`` and ``paper-2`` stand for
+    (default the paper's :data:`~rfsea_gen.simulate.CASES`; the CLI passes
+    :func:`~rfsea_gen.simulate.default_cases`).
 
     Raises
     ------
@@ -188,7 +193,8 @@ def profile(name: str, ctl: Signals) -> Profile:
     if name.lower().endswith(".csv"):
         return read_csv_profile(name, ctl.force, ctl.sample_time, ctl.axes)
     if name in profile_names(ctl):
-        return {"push": _pushing, "stepping": _person}.get(name, lambda c: _paper(name, c))(ctl)
+        return {"push": _pushing, "stepping": _person}.get(
+            name, lambda c: _paper(name, c, cases))(ctl)
     if name in PROFILES:
         need = "push_speed" if name == "push" else "a [control.stage.stepping] table"
         raise ControlError(ctl.path, "control.profile", f"profile {name!r} needs the "

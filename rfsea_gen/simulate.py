@@ -40,7 +40,8 @@ from .plant import SampledPlant, plant_discretisation, plant_io, sample_states, 
 from .plant import quantise as quantised
 from .progress import chunked
 
-__all__ = ["CASES", "Case", "SimulationResult", "INTEGRATORS", "simulate", "simulate_batch",
+__all__ = ["CASES", "FORCE_HZ", "FORCE_RESONANCE_SHARE", "TORQUE_RESONANCE_SHARE",
+           "TORQUE_FORCE_SHARE", "Case", "plant_cases", "default_cases", "SimulationResult", "INTEGRATORS", "simulate", "simulate_batch",
            "run_observers", "figure"]
 
 #: The plant integrators of an open-loop run.
@@ -67,25 +68,145 @@ class Case:
     def torque(self, t):
         return self.torque_amplitude * np.sin(2 * np.pi * self.torque_hz * np.asarray(t))
 
-    def describe(self, model: Model) -> str:
-        """The case in the words of ``model``: its first estimated and known input."""
+    def describe(self, model: Model, label: str = "") -> str:
+        """The case in the words of ``model``: its first estimated and known input.
+
+        Each input is named with its unit; ``label`` (the estimated input's
+        description, say "external torque on the link") is added in brackets.
+        """
         force = model.estimated[0]
-        text = (f"external force {self.force_amplitude:g} {model.units.get(force, '')} at "
-                f"{self.force_hz:g} Hz on {force}")
+        named = f"{force} ({label})" if label else force
+        text = (f"{named}: {self.force_amplitude:g} {model.units.get(force, '')} at "
+                f"{self.force_hz:g} Hz")
         if not model.inputs:
             return text + " (no known input)"
         if self.torque_amplitude == 0:
             return text + f", nothing on {model.inputs[0]}"
         command = model.inputs[0]
-        return text + (f" and {self.torque_amplitude:g} {model.units.get(command, '')} at "
-                       f"{self.torque_hz:g} Hz on {command}")
+        return text + (f" and {command}: {self.torque_amplitude:g} "
+                       f"{model.units.get(command, '')} at {self.torque_hz:g} Hz")
 
 
+#: The paper's cases (its Section III-C), in whatever units the topology uses:
+#: kept for a file that describes a named application (``[control.stage]``),
+#: whose figures are the paper's; every other topology gets :func:`plant_cases`.
 CASES = {
     "paper-1": Case("paper-1", "external force 50 at 1 Hz, nothing on the first known input"),
     "paper-2": Case("paper-2", "external force 50 at 1 Hz and 0.0552 at 8 Hz on the first "
                     "known input", torque_amplitude=0.0552),
 }
+
+#: The scaled cases' force frequency, Hz, at most :data:`FORCE_RESONANCE_SHARE`
+#: of the plant's lowest resonance (a slow force, as the paper's 1 Hz).
+FORCE_HZ = 1.0
+FORCE_RESONANCE_SHARE = 0.1
+#: The scaled second case's torque frequency as a fraction of the lowest
+#: resonance (the paper's 8 Hz is 0.74 of the RFSEA's 10.8 Hz): near enough to
+#: excite the dynamics the static estimate misses.
+TORQUE_RESONANCE_SHARE = 0.75
+#: The scaled torque's locked-load reaction as a share of the force amplitude
+#: (the paper's 0.0552 N m makes 22 N at the RFSEA's spring, 0.44 of 50 N).
+TORQUE_FORCE_SHARE = 0.5
+
+
+def plant_cases(designs: Designs) -> dict[str, Case]:
+    """The two cases scaled from the plant and the file, not the paper's numbers.
+
+    ``paper-1`` is a force alone, ``paper-2`` the force and a torque, as the
+    paper's cases, with:
+
+    * the force amplitude the spread ``sqrt(q * 1 s)`` of the file's random
+      walk ``q`` of the estimated input (``[observer.noise.random_walk]``):
+      the file's own statement of how large the forces it must track grow
+      in a second (the known input has no stated range in a file, and the
+      sensors' limits default to what a 32-bit count holds, so neither
+      scales every actuator); 1 in its unit without a random walk;
+    * the force at :data:`FORCE_HZ`, at most :data:`FORCE_RESONANCE_SHARE`
+      of the plant's lowest resonance;
+    * the torque at :data:`TORQUE_RESONANCE_SHARE` of that resonance, its
+      amplitude the one whose steady effect on the static estimate with the
+      load free (the controller's nominal gain) is :data:`TORQUE_FORCE_SHARE`
+      of the force amplitude; without a static estimate, whose reaction at
+      the locked load is;
+    * at least three periods of the force (3 s at 1 Hz), the first second
+      left out of the RMS.
+
+    Amplitudes are rounded to three significant digits.
+    """
+    model = designs.model
+    force = model.estimated[0]
+    q = float(designs.spec.random_walk.get(force, 0.0))
+    amplitude = _rounded(np.sqrt(q)) if q > 0 else 1.0
+    resonance = _lowest_resonance_hz(model)
+    force_hz = FORCE_HZ if resonance is None else min(FORCE_HZ, _rounded(
+        FORCE_RESONANCE_SHARE * resonance))
+    torque_hz = 8 * force_hz if resonance is None else _rounded(
+        TORQUE_RESONANCE_SHARE * resonance)
+    gain = _free_load_gain(designs) or _locked_reaction(model)
+    torque = _rounded(TORQUE_FORCE_SHARE * amplitude / gain) if gain > 0 else 0.0
+    where = "scaled from the plant"
+    duration = max(3.0, 3.0 / force_hz)      # three periods of the force at least
+    return {"paper-1": Case("paper-1", f"a force alone, {where}", amplitude, force_hz,
+                            duration=duration),
+            "paper-2": Case("paper-2", f"a force and a torque, {where}", amplitude, force_hz,
+                            torque, torque_hz, duration=duration)}
+
+
+def default_cases(designs: Designs, named_application: bool) -> dict[str, Case]:
+    """The cases a topology is studied with: the paper's (:data:`CASES`) when its
+    file describes a named application (``[control.stage]``), else
+    :func:`plant_cases`."""
+    return dict(CASES) if named_application else plant_cases(designs)
+
+
+def _rounded(value: float) -> float:
+    return float(f"{value:.3g}")
+
+
+def _lowest_resonance_hz(model: Model) -> float | None:
+    """The lowest complex pole pair of the plant (load free), Hz; None without one."""
+    n = model.n_plant_states
+    poles = np.linalg.eigvals(model.A[:n, :n])
+    scale = max(np.abs(poles).max(), 1e-300)
+    upper = poles[poles.imag > 1e-9 * scale]
+    return float(np.abs(upper).min() / (2 * np.pi)) if upper.size else None
+
+
+def _free_load_gain(designs: Designs) -> float:
+    """``|F_s / tau|`` at DC with the load free (the static estimate's steady share of
+    the first known input, Richardson extrapolation at s -> 0 past the rigid
+    body's cancelled pole); 0 without a static estimate or a known input."""
+    model = designs.model
+    if designs.static_row is None or not model.inputs:
+        return 0.0
+    sp = plant_io(model, model, actuated=True)
+    c = designs.static_row @ sp.C_y
+    scale = max(np.abs(np.linalg.eigvals(sp.A)).max(), 1e-300)
+
+    def P(s):
+        return c @ np.linalg.solve(s * np.eye(len(sp.A)) - sp.A, sp.b_tau)
+    eps = 1e-6 * scale
+    gain = abs(float(np.real(2 * P(eps) - P(2 * eps))))
+    return gain if np.isfinite(gain) else 0.0
+
+
+def _locked_reaction(model: Model) -> float:
+    """``|F / tau|``: the estimated input's reaction, per unit of the first known
+    input, that holds the load coordinate at rest (static, the load locked);
+    0 without a known input or when the load does not feel it."""
+    if not model.inputs:
+        return 0.0
+    names = list(model.all_inputs)
+    b = model.forcing[:, names.index(model.inputs[0])]
+    c = model.forcing[:, names.index(model.estimated[0])]
+    n = len(b)
+    # K q = b tau + c F with c' q = 0 (the load coordinate held)
+    bordered = np.block([[model.stiffness, -c[:, None]], [c[None], np.zeros((1, 1))]])
+    solution = np.linalg.lstsq(bordered, np.concatenate([b, [0.0]]), rcond=None)[0]
+    if not np.allclose(bordered @ solution, np.concatenate([b, [0.0]]),
+                       atol=1e-9 * max(np.abs(b).max(), 1e-300)):
+        return 0.0      # the torque moves something nothing holds: no static reaction
+    return float(abs(solution[n]))
 
 
 @dataclass(frozen=True)
@@ -190,7 +311,8 @@ def run_observers(designs: Designs, torque: np.ndarray, measured: np.ndarray) ->
 
 
 def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,
-             progress=None, integrator: str = "exact", substeps: int = 10) -> SimulationResult:
+             progress=None, integrator: str = "exact", substeps: int = 10,
+             label: str = "") -> SimulationResult:
     """Run one case: integrate the plant, sample and quantise, run the observers.
 
     The estimates are those of the first estimated input of the observers'
@@ -200,7 +322,8 @@ def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,
     ``integrator`` is ``"exact"`` (the default) or ``"ivp"`` (see the module
     docstring); ``substeps`` is the exact integrator's force grid per sample.
     ``progress(done, total, text)``, if given, is called after each chunk of
-    integrated samples (:mod:`rfsea_gen.progress`).
+    integrated samples (:mod:`rfsea_gen.progress`). ``label`` describes the
+    force in the result's description (:meth:`Case.describe`).
 
     Raises
     ------
@@ -216,7 +339,7 @@ def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,
     measured = sampled.measure(states)
     if quantise:
         measured = quantised(measured, sensor_steps(designs))
-    return _result(designs, plant, case, T, torque, measured)
+    return _result(designs, plant, case, T, torque, measured, label=label)
 
 
 def simulate_batch(designs: Designs, plants, case: Case, quantise: bool = True,
@@ -260,7 +383,8 @@ def _check_integrator(designs: Designs, integrator: str) -> None:
                           f"{integrator!r} ({' or '.join(INTEGRATORS)})")
 
 
-def _result(designs, plant, case, T, torque, measured, estimates=None) -> SimulationResult:
+def _result(designs, plant, case, T, torque, measured, estimates=None,
+            label="") -> SimulationResult:
     """The observers' estimates of a sampled run and their errors, as a result."""
     n_samples = len(measured)
     t = np.arange(n_samples) * T
@@ -268,7 +392,7 @@ def _result(designs, plant, case, T, torque, measured, estimates=None) -> Simula
         estimates = run_observers(designs, torque, measured)
     true_force = case.force(t) * np.ones(n_samples)
     errors = error_statistics(estimates, true_force, t >= case.settle)[0]
-    return SimulationResult(case=replace(case, description=case.describe(plant)), t=t,
+    return SimulationResult(case=replace(case, description=case.describe(plant, label)), t=t,
                             true_force=true_force, estimates=estimates, measurements=measured,
                             rms=errors, force_name=designs.model.estimated[0],
                             force_unit=designs.model.units.get(designs.model.estimated[0], ""))

@@ -183,7 +183,8 @@ def simulate_axis(designs: Designs, ctl: Signals, plant: Model, m: Mode,
     dC, dD = digital.C, digital.D
     out = Wst @ dC.T + exo @ dD[:, :2].T + Y @ dD[:, 2:].T
     true = np.asarray(excitation.force(t), float)
-    estimates = Estimates(static=Y @ ctl.c_force, efo=out[:, 3] if designs.efo else None,
+    static = Y @ ctl.c_force if np.all(np.isfinite(ctl.c_force)) else None
+    estimates = Estimates(static=static, efo=out[:, 3] if designs.efo else None,
                           kf=out[:, 2])
     rms, mean = error_statistics(estimates, true, t >= excitation.settle)
     return AxisResult(axis=axis, t=t, true_force=true, torque=out[:, 0], torque_ctl=out[:, 1],

@@ -2,6 +2,7 @@
 in its own units, its modes, profiles and application (the RFSEA's XY stage)."""
 
 import json
+import re
 import subprocess
 
 import numpy as np
@@ -229,8 +230,7 @@ def test_two_known_inputs_the_controller_drives_the_first():
                       Excitation.of(profile("paper-1", ctl)))
     assert r.rms.kf < 2.0 and r.rms.efo < 4.0, r.rms
     assert r.force_name == "F_e"
-    assert profile("paper-2", ctl).description == ("external force 50 N at 1 Hz and 0.0552 N at "
-                                                   "8 Hz on F_1")
+    assert profile("paper-2", ctl).description == "F_e: 50 N at 1 Hz and F_1: 0.0552 N at 8 Hz"
 
 
 # --------------------------------------------------------------------------- the paper's effects
@@ -777,7 +777,8 @@ def test_simulate_json_and_text_carry_the_estimated_inputs_unit(kind, capsys,
     assert out["units"] == {"force": "N*m", "load": "rad", "command": "N*m"}
     assert main(args) == 0
     text = capsys.readouterr().out
-    assert "external force 50 N*m at 1 Hz and 0.0552 N*m at 8 Hz on tau_m" in text
+    # no [control.stage]: the case is scaled from the plant, in the joint's units
+    assert re.search(r"tau_ext: [0-9.]+ N\*m at [0-9.]+ Hz and tau_m: [0-9.e-]+ N\*m at", text)
     assert " N*m  (" in text and " N " not in text and "[N]" not in text
     assert main(["simulate", str(path), "--case", "paper-1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -327,3 +327,20 @@ def test_bad_output_exits_2_with_one_line(tmp_path, capsys, what, old, new, key,
     line = captured.err.strip()
     assert line.startswith(f"rfsea-gen: error: {path}: {key}:"), line
     assert "\n" not in line and "Traceback" not in line
+
+
+def test_the_casadi_reference_reads_an_output_through_its_expression():
+    """``numeric.outputs``: the CasADi measurement function of a topology with an
+    ``[outputs]`` torque sensor equals the model's ``C`` at random states."""
+    from rfsea_gen.actuator import Actuator
+    from rfsea_gen.numeric import outputs
+
+    top = loads(rotary_sensed())
+    d = derive(top)
+    act = Actuator(top, d)
+    h = outputs(d)
+    values = [p.value for p in top.parameters]
+    rng = np.random.default_rng(3)
+    for x in rng.normal(size=(5, len(d.states))):
+        np.testing.assert_allclose(np.array(h(x, values)).ravel(), act.model.C @ x,
+                                   rtol=1e-12, atol=1e-12)

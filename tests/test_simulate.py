@@ -89,7 +89,7 @@ def test_no_known_input_open_loop_study_estimates_the_force():
         r = simulate(designs, m, case)
         assert r.rms.kf <= 2.0 and r.rms.efo <= 4.0, r.rms
         assert r.force_name == "F_e"
-        assert r.case.description == "external force 50 N at 1 Hz on F_e (no known input)"
+        assert r.case.description == "F_e: 50 N at 1 Hz (no known input)"
 
 
 def test_two_known_inputs_the_torque_drives_the_first():
@@ -98,8 +98,7 @@ def test_two_known_inputs_the_torque_drives_the_first():
     for case in CASES.values():
         r = simulate(designs, m, case)
         assert r.rms.kf <= 2.0 and r.rms.efo <= 4.0, r.rms
-    assert r.case.description == ("external force 50 N at 1 Hz on F_e and 0.0552 N at 8 Hz "
-                                  "on F_1")
+    assert r.case.description == "F_e: 50 N at 1 Hz and F_1: 0.0552 N at 8 Hz"
     # a drive that moves the plant a lot: the KF is told it on F_1, as the plant got it
     # (on F_2, which acts on -x_a, the KF would be wrong by far)
     r = simulate(designs, m, Case("strong", "strong drive", torque_amplitude=2000.0))
@@ -140,9 +139,9 @@ def test_descriptions_name_the_model_inputs(simulated):
     for case in CASES.values():
         assert "motor" not in case.description and " N" not in case.description
     assert simulated("rfsea", "paper-1").case.description == (
-        "external force 50 N at 1 Hz on F_ext, nothing on tau_m")
+        "F_ext: 50 N at 1 Hz, nothing on tau_m")
     assert simulated("rfsea", "paper-2").case.description == (
-        "external force 50 N at 1 Hz on F_ext and 0.0552 N*m at 8 Hz on tau_m")
+        "F_ext: 50 N at 1 Hz and tau_m: 0.0552 N*m at 8 Hz")
     assert simulated("rfsea", "paper-2").case.torque_amplitude == CASES["paper-2"].torque_amplitude
 
 
@@ -184,7 +183,7 @@ def test_units_come_from_the_topology(tmp_path):
     act = rfsea_gen.load(path)
     r = simulate(act.observers, act.model, CASES["paper-2"])
     assert r.force_unit == "N*m"
-    assert r.case.description.startswith("external force 50 N*m at 1 Hz on tau_ext")
+    assert r.case.description.startswith("tau_ext: 50 N*m at 1 Hz")
     fig = sim_mod.figure({"paper-2": r})
     labels = [ax.get_ylabel() for ax in fig.axes]
     assert "tau_ext [N*m]" in labels and "estimation error [N*m]" in labels

@@ -8,7 +8,10 @@ Nominal model ``P_n(s)`` (tau -> F_s with the external force zero, i.e. a free l
     complex pair (the spring resonance with the load free, 10.7 Hz). The
     choice is the second-order model
     ``P_n(s) = K_n w_n^2 / (s^2 + 2 zeta_n w_n s + w_n^2)`` with that complex
-    pair and the exact DC gain ``K_n`` of the model. Its sign is the model's:
+    pair and the exact DC gain ``K_n`` of the model. With more than one
+    complex pair (a cable or belt transmission, a second spring) the pair is
+    the one whose mode carries most of the low-frequency gain
+    (:func:`dominant_pair`), not the fastest. Its sign is the model's:
     for the RFSEA ``K_n = -402.7 N/(N m)`` (x_s/tau_m is negative at low
     frequency), so all gains below carry ``1/K_n`` and no sign is guessed.
 
@@ -80,7 +83,7 @@ from .stability import check_stability
 
 __all__ = ["NominalModel", "ControllerGains", "ControlUnits", "Signals", "ControllerDesign",
            "DIFFERENTIATOR_LADDER", "control_signals", "design_controller", "nominal_model",
-           "load_dynamics"]
+           "dominant_pair", "load_dynamics"]
 
 #: Differentiator cutoffs tried, fastest first, as fractions of w_c.
 DIFFERENTIATOR_LADDER = (0.75, 0.5, 0.35, 0.25)
@@ -204,25 +207,31 @@ def _load_row(model: Model):
     acts_on = model.forcing[:, est]          # d(acts_on)/dq: the virtual work's coordinate
     name = next((c for c, row in zip(model.coordinates, model.embedding)
                  if np.allclose(row, acts_on, rtol=1e-12, atol=1e-15)), "load")
-    measured = model.embedding[[model.coordinates.index(y) for y in model.outputs]]
-    return name, acts_on @ np.linalg.pinv(measured)
+    measured = model.measured_coordinates_matrix
+    if measured is not None:
+        return name, acts_on @ np.linalg.pinv(measured)
+    # a sensor on an expression: the least-squares row over the measured signals'
+    # rows (exact when they determine the load coordinate; only open mode,
+    # which just reports x_l, runs on such sensors)
+    rows = np.array([model.signal_row(y) for y in model.outputs])
+    load_row = np.concatenate([acts_on, np.zeros(rows.shape[1] - len(acts_on))])
+    return name, np.linalg.lstsq(rows.T, load_row, rcond=None)[0]
 
 
 def nominal_model(model: Model, designs: Designs) -> NominalModel:
     """The second-order nominal model of tau -> F_s with the external force zero.
 
-    The poles are the model's complex pair (the free-load spring resonance;
-    without one, its two fastest poles); the gain is the model's exact DC gain
+    The poles are the complex pair that carries most of the transfer's
+    low-frequency gain (:func:`dominant_pair`: the spring resonance with the
+    load free, not a faster mode the command hardly excites; without a complex
+    pair, the two fastest poles); the gain is the model's exact DC gain
     (Richardson extrapolation of the transfer at s -> 0, which removes the
     cancelled rigid-body pole).
     """
-    sp = plant_io(model, designs.model, actuated=True)
-    A, b = sp.A, sp.b_tau
-    cF = designs.efo.static_row @ sp.C_y
+    A, b, cF = _nominal_io(model, designs)
     poles = np.linalg.eigvals(A)
-    complex_ = poles[np.abs(poles.imag) > 1e-9 * np.abs(poles).max()]
-    if len(complex_):
-        p = complex_[np.argmax(np.abs(complex_.imag))]
+    p = dominant_pair(A, b, cF)
+    if p is not None:
         wn, zeta = abs(p), -p.real / abs(p)
     else:
         p1, p2 = sorted(poles, key=abs)[-2:]
@@ -235,6 +244,34 @@ def nominal_model(model: Model, designs: Designs) -> NominalModel:
     eps = 1e-6 * wn
     gain = float(2 * P(eps) - P(2 * eps))
     return NominalModel(gain, float(wn), float(zeta))
+
+
+def _nominal_io(model: Model, designs: Designs):
+    """``(A, b, c)``: the plant's state matrix, the command's column and the static
+    force row ``F_s = c x`` (the static estimate of the first estimated input)."""
+    sp = plant_io(model, designs.model, actuated=True)
+    return sp.A, sp.b_tau, designs.static_row @ sp.C_y
+
+
+def dominant_pair(A, b, c) -> complex | None:
+    """The complex pole (upper half plane) of ``c (sI - A)^-1 b`` whose mode carries
+    most of the transfer's low-frequency gain, or None without a complex pole.
+
+    In the modal expansion ``sum r_i / (s - p_i)`` each mode adds ``-r_i/p_i``
+    to the gain well below its frequency; the pair with the largest
+    ``|r_i/p_i|`` is the resonance that shapes the command -> force transfer
+    (for a cable or belt drive, the spring's, not a stiff transmission mode
+    that the command barely excites). Poles with no residue (unobservable or
+    uncontrollable) do not count.
+    """
+    poles, V = np.linalg.eig(A)
+    scale = np.abs(poles).max()
+    upper = poles.imag > 1e-9 * scale
+    if not np.any(upper):
+        return None
+    residues = (c @ V) * np.linalg.solve(V, b)
+    weight = np.where(upper, np.abs(residues / np.where(upper, poles, 1.0)), -1.0)
+    return complex(poles[int(np.argmax(weight))])
 
 
 def load_dynamics(model: Model, designs: Designs) -> tuple[float, float]:
@@ -333,32 +370,47 @@ def _units(model: Model, load: str, spec: ControlSpec | None) -> ControlUnits:
 def control_signals(model: Model, designs: Designs, spec: ControlSpec | None = None) -> Signals:
     """How a controller meets ``model``: enough to run ``open`` mode, no design.
 
-    ``spec`` is the topology's ``[control]`` section (None: scaled default
-    targets, no stage). Raises a :class:`ControlError` at key ``inputs`` when
+    Needs no EFO: without one the static force row is the observers' own
+    (``designs.static_row``; NaN entries when the sensors do not determine
+    it, so its estimate is left out), and the load's mass and damping, which
+    only the EFO's operator gives, are NaN (nothing in ``open`` mode uses them;
+    the ``push`` profile is then not offered). ``spec`` is the topology's
+    ``[control]`` section (None: scaled default targets, no stage). Raises a :class:`ControlError` at key ``inputs`` when
     the topology has no known input to actuate.
     """
     if not model.inputs:
         raise ControlError(model.path, "inputs", "the controller needs a known input (an "
                            f"actuator); topology {model.name} has none")
-    if designs.efo is None:
-        # The controller feeds back the spring force and the load position, and
-        # its impedance law uses the load's mass and damping: all read from the
-        # measured coordinates through the EFO's model inverse. Without that
-        # inverse the sensors do not determine them; feeding back the KF estimate
-        # instead would be another controller, whose loop (with the filter's
-        # dynamics inside it) the stability checks here do not cover.
-        raise ControlError(model.path, "model.measured", "the controller reads the spring "
-                           "force, the load position and the load's dynamics through the "
-                           "EFO's model inverse, which these sensors do not determine "
-                           "(no EFO)")
     load, c_load = _load_row(model)
-    M_load, B_load = load_dynamics(model, designs)
+    static = designs.static_row
+    n_y = len(model.outputs)
+    M_load, B_load = load_dynamics(model, designs) if designs.efo is not None else (np.nan,
+                                                                                     np.nan)
     return Signals(sample_time=designs.kalman.sample_time, load=load, c_load=c_load,
-                   c_force=designs.efo.static_row, load_mass=M_load, load_damping=B_load,
+                   c_force=static if static is not None else np.full(n_y, np.nan),
+                   load_mass=M_load, load_damping=B_load,
                    command=model.inputs[0], force=model.estimated[0], path=model.path,
                    units=_units(model, load, spec), stage=spec.stage if spec else None,
                    impedances=spec.impedances if spec else (),
                    source=spec.source if spec else "")
+
+
+def _need_efo(model: Model, designs: Designs) -> None:
+    """Refuse a controller design without the EFO's model inverse.
+
+    The controller feeds back the spring force and the load position, and its
+    impedance law uses the load's mass and damping: all read from the measured
+    coordinates through the EFO's model inverse. Without that inverse the
+    sensors do not determine them; feeding back the Kalman filter's estimate
+    instead would be another controller, whose loop (with the filter's
+    dynamics inside it) the stability checks here do not cover. ``open``
+    mode needs no design (:func:`control_signals`).
+    """
+    if designs.efo is None:
+        raise ControlError(model.path, "model.measured", "the controller reads the spring "
+                           "force, the load position and the load's dynamics through the "
+                           "EFO's model inverse, which these sensors do not determine "
+                           "(no EFO)")
 
 
 def _targets(model: Model, signals: Signals, Pn: NominalModel) -> Signals:
@@ -390,6 +442,7 @@ def design_controller(model: Model, designs: Designs,
         none keeps the scaled defaults stable.
     """
     signals = control_signals(model, designs, spec)
+    _need_efo(model, designs)
     T = signals.sample_time
     Pn = nominal_model(model, designs)
     signals = _targets(model, signals, Pn)
