@@ -124,6 +124,10 @@ def cmd_ss(args) -> int:
             "estimated": list(m.estimated), "outputs": list(m.outputs),
             "A": _rows(m.A), "B": _rows(m.B), "C": _rows(m.C), "D": _rows(m.D),
             "parameters": m.parameters, "linear": d.linear,
+            "linearisation": d.linearisation,
+            "operating_point": {k: float(v) for k, v in d.operating_point.items()},
+            "holding_inputs": {k: float(v.xreplace(act.topology.values))
+                               for k, v in d.holding.items()},
             "symbolic": {k: _symbolic_rows(getattr(d, k)) for k in "ABCD"},
             "conversions": [c.as_dict() for c in act.topology.conversions],
             "output_definitions": _output_definitions(act.topology, m)})
@@ -133,7 +137,10 @@ def cmd_ss(args) -> int:
             if matrix is not None:
                 print(f"{name} = {sp.latex(matrix)}")
         return 0
-    kind = "exact (the model is linear)" if d.linear else "linearised about the origin"
+    kind = ("exact (the model is linear)" if d.linearisation == "linear"
+            else d.linearisation)
+    if d.operating_point:
+        kind += "; x, u and y are deviations from that point"
     print(f"{m.name}: augmented state space, {kind}")
     _print_conversions(act.topology.conversions)
     print(f"  x = [{', '.join(m.states)}]   (estimated inputs are constant states)")
@@ -288,8 +295,10 @@ def cmd_check(args) -> int:
     results = act.checks()
     ok = all_ok(results)
     if args.json:
-        _print_json({"topology": act.name, "checks": [r.as_dict() for r in results], "ok": ok})
+        _print_json({"topology": act.name, "linearisation": act.derivation.linearisation,
+                     "checks": [r.as_dict() for r in results], "ok": ok})
         return 0 if ok else 1
+    print(f"{act.name}: model {act.derivation.linearisation}")
     if not results:
         print(f"{act.name}: no reference equations in {args.topology}; nothing to check")
         return 0
@@ -316,9 +325,13 @@ def cmd_check(args) -> int:
 
 
 def _symbolic_note(path, act) -> None:
-    """Say on stderr when the derivation left the state space to numeric work."""
+    """Say on stderr when the derivation left the state space to numeric work, and
+    when a nonlinear model was linearised about the origin by default."""
     if act.derivation.symbolic_note:
         print(f"rfsea-gen: note: {path}: {act.derivation.symbolic_note}", file=sys.stderr)
+    if act.derivation.linearisation_note:
+        print(f"rfsea-gen: note: {path}: {act.derivation.linearisation_note}",
+              file=sys.stderr)
 
 
 def cmd_generate(args) -> int:

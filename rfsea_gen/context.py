@@ -71,6 +71,8 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
         "source": comment_text(Path(topology.path).name),
         "source_sha256": topology.source_sha256,
         "linear": derivation.linear,
+        # "linear, exact" or "nonlinear, linearised about ..." (and what holds it)
+        "linearisation": comment_text(_model_text(derivation)),
         "sample_time": literal(kf.sample_time),
         "sample_rate_hz": literal(1.0 / kf.sample_time),
         "bound_margin": f"{BOUND_MARGIN:g}",
@@ -142,6 +144,16 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
         # file's text, which the JSON carries as topology.units and control.impedances
         out["control_text"] = {k: comment_text(v) for k, v in header_text(controller).items()}
     return out
+
+
+def _model_text(derivation) -> str:
+    """What the observers' model is: exact, or linearised about which point."""
+    text = derivation.linearisation
+    if text == "linear":
+        return "linear, exact"
+    if derivation.operating_point:
+        text += "; states, inputs and measurements are deviations from that point"
+    return text
 
 
 def _efo_context(designs: Designs, steps) -> dict | None:

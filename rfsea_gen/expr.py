@@ -30,7 +30,7 @@ import mpmath
 import sympy
 from sympy import S
 
-__all__ = ["ExprError", "FUNCTIONS", "parse"]
+__all__ = ["ExprError", "FUNCTIONS", "NON_SMOOTH", "parse"]
 
 
 class ExprError(ValueError):
@@ -43,9 +43,20 @@ class ExprError(ValueError):
 
 
 #: Functions callable from expressions; each takes exactly one argument.
+#: ``abs`` and ``sign`` are not differentiable where their argument is zero:
+#: the derivation refuses a model that would differentiate them there
+#: (:data:`NON_SMOOTH` names the smoothing it suggests).
 FUNCTIONS: dict[str, Callable[[sympy.Expr], sympy.Expr]] = {
-    "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan,
+    "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan, "tanh": sympy.tanh,
     "exp": sympy.exp, "log": sympy.log, "sqrt": sympy.sqrt,
+    "abs": sympy.Abs, "sign": sympy.sign,
+}
+
+#: The non-smooth functions (sympy class -> expression-language name and a
+#: smooth replacement, a format string of the argument ``{v}``).
+NON_SMOOTH: dict[type, tuple[str, str]] = {
+    sympy.Abs: ("abs", "sqrt({v}^2 + e^2) with a small parameter e"),
+    sympy.sign: ("sign", "tanh({v}/v_c) with a small parameter v_c"),
 }
 
 # ASCII-only classes: \d and \w would accept Unicode digits and letters.

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from . import expr as _expr
 from . import units as _units
 from .errors import TopologyError
 from .topology import LAPLACE, Topology, time_derivative
@@ -124,8 +125,36 @@ class Derivation:
     #: coordinates and velocities (dependent coordinates substituted)
     output_expressions: dict = field(default_factory=dict)
     #: each ``[outputs]`` entry by name: its row over ``[q; q']`` (independent),
-    #: linearised about the origin (a 1 x 2n matrix; a plant reads it)
+    #: linearised about the linearisation point (a 1 x 2n matrix; a plant reads it)
     output_rows: dict = field(default_factory=dict)
+    #: ``[model] operating_point``: independent coordinate name -> exact SI value
+    #: (empty: the model is linearised about the origin)
+    operating_point: dict = field(default_factory=dict)
+    #: known input name -> the exact value (in the parameters) that holds the
+    #: operating point; the state space is in deviations from the point and these
+    holding: dict = field(default_factory=dict)
+
+    @property
+    def linearisation(self) -> str:
+        """``linear``, or ``nonlinear, linearised about <point>`` (and what holds it)."""
+        where = _point_text(self.topology)
+        if self.operating_point:
+            held = ", ".join(f"{name} = {float(v.xreplace(self.topology.values)):.6g} "
+                             f"{self.topology.unit_text(name)}"
+                             for name, v in self.holding.items())
+            where += f" (held by {held})" if held else ""
+        if self.linear:
+            return "linear" + (f", about {where}" if self.operating_point else "")
+        return f"nonlinear, linearised about {where}"
+
+    @property
+    def linearisation_note(self) -> str | None:
+        """The note ``generate`` and ``ss`` print for a nonlinear model linearised
+        about the origin by default (None otherwise)."""
+        if self.linear or self.operating_point:
+            return None
+        return ("nonlinear model linearised about the origin; give [model] operating_point "
+                "to choose the point")
 
     @property
     def coordinates(self) -> tuple:
@@ -281,6 +310,9 @@ def derive(topology: Topology) -> Derivation:
         raise TopologyError(top.path, "constraints", "the multipliers do not cancel: "
                             "the constraints are not holonomic in the coordinates given")
     multipliers = _solve_multipliers(top, substituted, lambdas)
+    point = _configuration(top, solution)
+    where = _point_text(top)
+    _check_smooth(top, reduced, point, where)
     _check_units(top, lambdas, equations, reduced)
 
     q = [c.symbol for c in independent]
@@ -288,16 +320,15 @@ def derive(topology: Topology) -> Derivation:
     qdd = [c.acceleration for c in independent]
     u = [i.symbol for i in top.inputs]
     E = sp.Matrix(reduced)
-    at_rest = {s: 0 for s in q + qd + qdd + u}
+    # the linearisation point: the operating point (the origin without one),
+    # at rest, held by the known inputs; the estimated inputs are zero there
+    at_rest = {s: point.get(s, sp.S.Zero) for s in q + qd + qdd + u}
     jac = {name: E.jacobian(v) for name, v in (("M", qdd), ("C", qd), ("K", q), ("F", u))}
     linear = all(not m.has(*at_rest) for m in jac.values())
+    holding = _holding_inputs(top, E.xreplace(at_rest), -jac["F"].xreplace(at_rest))
+    at_rest.update(holding)
     mass, damping, stiffness = (jac[k].xreplace(at_rest) for k in ("M", "C", "K"))
     forcing = -jac["F"].xreplace(at_rest)
-    offset = E.xreplace(at_rest)
-    if any(e != 0 for e in offset):
-        raise TopologyError(top.path, "energy.potential", "the origin is not an equilibrium "
-                            f"(the resting generalised forces are {list(offset)}); write the "
-                            "energies about the equilibrium")
     massless = _massless_coordinates(top, mass, damping, stiffness, forcing)
     _check_mass(top, mass, massless)
     budget_note = _symbolic_note(mass, damping, stiffness)
@@ -314,7 +345,7 @@ def derive(topology: Topology) -> Derivation:
                                                    top.inputs)
     output_expressions = {o.name: sp.expand(o.expression.xreplace(substitution))
                           for o in top.outputs}
-    _check_outputs(top, output_expressions, q + qd, at_rest, linear)
+    _check_outputs(top, output_expressions, q + qd, at_rest, linear, where)
     measured = [_signal(top, solution, output_expressions, name) for name in top.measured]
     C, D = _measurement_matrices(measured, q + qd + [i.symbol for i in estimated],
                                  [i.symbol for i in known], at_rest)
@@ -336,9 +367,135 @@ def derive(topology: Topology) -> Derivation:
         estimated=tuple(i.name for i in estimated), outputs=tuple(top.measured),
         A=A, B=B, C=C, D=D, numerators=numerators, denominator=denominator,
         state_units=state_units, symbolic_note=note, output_expressions=output_expressions,
-        output_rows=output_rows)
+        output_rows=output_rows, operating_point=dict(top.operating_point),
+        holding={str(k): v for k, v in holding.items()})
     _check_state_space_units(derivation)
     return derivation
+
+
+def _configuration(top, solution) -> dict:
+    """The linearisation point: every coordinate (dependent ones through the
+    constraints) at the operating point, or zero, and every velocity and
+    acceleration zero (symbol -> exact value)."""
+    given = {top.coordinate(name).symbol: value for name, value in top.operating_point}
+    independent = {top.coordinate(n).symbol: given.get(top.coordinate(n).symbol, sp.S.Zero)
+                   for n in top.independent}
+    point = {s: sp.S.Zero for c in top.coordinates for s in (c.velocity, c.acceleration)}
+    for c in top.coordinates:
+        point[c.symbol] = (independent[c.symbol] if c.symbol in independent
+                           else sp.expand(solution[c.symbol].xreplace(independent)))
+    return point
+
+
+def _point_text(top) -> str:
+    """The linearisation point in words: ``the origin`` or ``theta_l = 0.5 rad``."""
+    if not top.operating_point:
+        return "the origin"
+    return "the operating point " + ", ".join(
+        f"{name} = {float(value):g} {top.coordinate(name).unit_text}"
+        for name, value in top.operating_point)
+
+
+def _holding_inputs(top, offset, forcing) -> dict:
+    """Known input symbol -> the exact value that holds the linearisation point.
+
+    ``offset`` is the reduced equations' residual there with every input zero
+    (the generalised forces the inputs must balance), ``forcing`` the input
+    matrix there. At the origin the residual must vanish (no input holds it:
+    the model is written about its equilibrium); at an operating point the
+    known inputs' columns are solved for it by least squares, and what is left
+    over refuses the point.
+    """
+    known = [j for j, i in enumerate(top.inputs) if not i.estimated]
+    if not top.operating_point:
+        if any(sp.simplify(e) != 0 for e in offset):
+            raise TopologyError(top.path, "energy.potential", "the origin is not an "
+                                f"equilibrium (the resting generalised forces are "
+                                f"{list(offset)}); give [model] operating_point to linearise "
+                                "about a configuration the inputs hold, or write the energies "
+                                "about the equilibrium")
+        return {}
+    columns = forcing.extract(list(range(forcing.rows)), known)
+    values = sp.zeros(len(known), 1)
+    if known:
+        normal = (columns.T * columns).applyfunc(sp.simplify)
+        if sp.simplify(normal.det()) != 0:
+            values = normal.LUsolve(columns.T * offset).applyfunc(sp.simplify)
+    residual = (offset - columns * values).applyfunc(sp.simplify)
+    _check_held(top, residual)
+    return {top.inputs[j].symbol: v for j, v in zip(known, values)}
+
+
+def _check_held(top, residual) -> None:
+    """Refuse an operating point whose residual generalised force is not zero."""
+    for name, r in zip(top.independent, residual):
+        numeric = complex(sp.N(r.xreplace(top.values))).real if r != 0 else 0.0
+        if r != 0 and abs(numeric) > 1e-12 * max(1.0, _force_scale(top, r)):
+            unit = _units.format_dim(_units.parse_unit("J") / top.coordinate(name).unit)
+            known = ", ".join(i.name for i in top.inputs if not i.estimated) or "none"
+            raise TopologyError(top.path, "model.operating_point", f"the known inputs "
+                                f"({known}) cannot hold {_point_text(top)}: a generalised "
+                                f"force of {-numeric:.6g} {unit} on {name} is left over "
+                                f"({sp.sstr(-r)})")
+
+
+def _force_scale(top, expression) -> float:
+    """A magnitude to compare a residual force with: its terms' largest."""
+    terms = [abs(complex(sp.N(t.xreplace(top.values))).real)
+             for t in sp.Add.make_args(sp.expand(expression))]
+    return max(terms, default=0.0)
+
+
+def _expression_sources(top):
+    """``(key, expression)`` of every expression of the file the derivation
+    differentiates."""
+    yield "energy.kinetic", top.kinetic
+    yield "energy.potential", top.potential
+    yield "energy.dissipation", top.dissipation
+    for u in top.inputs:
+        yield f"inputs.{u.name}.acts_on", u.acts_on
+    for o in top.outputs:
+        yield f"outputs.{o.name}.value", o.expression
+    for f in top.forces:
+        yield f"forces.{f.name}.value", f.expression
+    for name, c in top.constraints:
+        yield f"constraints.{name}", c
+
+
+def _check_smooth(top, reduced, point, where):
+    """Refuse a model whose derivation would differentiate ``abs`` or ``sign``
+    where it is not differentiable: at the linearisation ``point`` (``where``
+    says which), or anywhere, when the equations of motion hold the derivative
+    of ``sign`` (an impulse no numeric function can evaluate). sympy would give
+    a zero or an unevaluated ``DiracDelta`` there, silently."""
+    moving = {s for c in top.coordinates for s in (c.symbol, c.velocity, c.acceleration)}
+    impulses = set().union(*(e.atoms(sp.DiracDelta) for e in reduced))
+    for key, expression in _expression_sources(top):
+        for atom in sorted(expression.atoms(*_expr.NON_SMOOTH), key=str):
+            argument = atom.args[0]
+            if not argument.free_symbols & moving:
+                continue   # a constant: never differentiated
+            name, smooth = _expr.NON_SMOOTH[atom.func]
+            text = _as_written(top, argument)
+            smooth = smooth.format(v=text if argument.is_Symbol else f"({text})")
+            if isinstance(atom, sp.sign) and any(
+                    sp.expand(d.args[0] - argument) == 0 or sp.expand(d.args[0] + argument) == 0
+                    for d in impulses):
+                raise TopologyError(top.path, key, f"{name}({text}) is differentiated by "
+                                    "the equations of motion, and its derivative is an impulse "
+                                    f"where {text} = 0; smooth it, e.g. {smooth}")
+            value = argument.xreplace(point).xreplace(top.values)
+            if sp.simplify(value) == 0:
+                raise TopologyError(top.path, key, f"{name}({text}) is not differentiable "
+                                    f"where {text} = 0, which holds at {where} the model is "
+                                    f"linearised about; smooth it, e.g. {smooth}")
+
+
+def _as_written(top, expression) -> str:
+    """``expression`` as the expression language writes it (``diff(q)``, not ``q_dot``)."""
+    names = {c.velocity: sp.Symbol(f"diff({c.name})") for c in top.coordinates}
+    names.update({c.acceleration: sp.Symbol(f"diff({c.name}, 2)") for c in top.coordinates})
+    return str(expression.xreplace(names)).replace("**", "^")
 
 
 def _solve_linear(equations, rows, unknowns) -> dict:
@@ -369,21 +526,23 @@ def _measurement_matrices(expressions, states, known, at_rest):
     return C.applyfunc(sp.expand), D.applyfunc(sp.expand)
 
 
-def _check_outputs(top, expressions, states, at_rest, linear):
+def _check_outputs(top, expressions, states, at_rest, linear, where="the origin"):
     """Each ``[outputs]`` entry, in the independent coordinates, must vanish at the
-    origin, have a nonzero linearisation there, and be linear if the model is."""
+    origin (about an operating point the observers read deviations from its
+    value there), have a nonzero linearisation at the linearisation point, and
+    be linear if the model is."""
     for name, e in expressions.items():
         key = f"outputs.{name}.value"
         text = top.output(name).text
         rest = sp.simplify(e.xreplace(at_rest))
-        if rest != 0:
+        if rest != 0 and not top.operating_point:
             raise TopologyError(top.path, key, f"{text} is {rest} at the origin, not 0: "
                                 "write the output about the equilibrium (the observers "
                                 "read y = C x)")
         gradient = sp.Matrix([e]).jacobian(states)
         if all(sp.simplify(g.xreplace(at_rest)) == 0 for g in gradient):
-            raise TopologyError(top.path, key, f"{text} has a zero linearisation about the "
-                                "origin: its sensor tells the observers nothing")
+            raise TopologyError(top.path, key, f"{text} has a zero linearisation about "
+                                f"{where}: its sensor tells the observers nothing")
         moving = sorted(str(x) for x in gradient.free_symbols & set(states))
         if linear and moving:
             raise TopologyError(top.path, key, f"{text} is nonlinear in {', '.join(moving)}, "
@@ -394,10 +553,15 @@ def _check_outputs(top, expressions, states, at_rest, linear):
 
 
 def _lagrange_equation(top, lagrangian, coordinate):
-    """``d/dt dL/dq' - dL/dq + dD/dq' - Q`` for one coordinate."""
+    """``d/dt dL/dq' - dL/dq + dD/dq' - Q`` for one coordinate (``Q``: the inputs'
+    and the ``[forces]``' generalised forces on it)."""
     momentum = sp.diff(lagrangian, coordinate.velocity)
     generalised_force = sum((u.symbol * sp.diff(u.acts_on, coordinate.symbol)
                              for u in top.inputs), sp.S.Zero)
+    # a [forces] entry does its virtual work on its coordinate alone; the
+    # embedding projects it onto the independent coordinates, as an input's
+    generalised_force += sum((f.expression for f in top.forces
+                              if f.acts_on == coordinate.name), sp.S.Zero)
     return sp.expand(time_derivative(momentum, top.coordinates)
                      - sp.diff(lagrangian, coordinate.symbol)
                      + sp.diff(top.dissipation, coordinate.velocity)
@@ -692,8 +856,12 @@ def _dimension_or_fail(top, what, expression, dims):
 
 
 def _check_state_space_units(d):
-    """``A[i, j]`` must have dimension ``dim(x_i) / (dim(x_j) s)``, ``B`` likewise."""
-    if d.A is None:
+    """``A[i, j]`` must have dimension ``dim(x_i) / (dim(x_j) s)``, ``B`` likewise.
+
+    Not about an operating point: its values are numbers there, which have
+    lost their units (``c + 3*K_3*(1/100)^2``); the equations of motion the
+    entries are the derivatives of have been checked term by term."""
+    if d.A is None or d.operating_point:
         return
     dims = d.topology.units
     state_dims = _state_dims(d, dims)

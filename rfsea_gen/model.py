@@ -234,9 +234,13 @@ def parametric_model(derivation: Derivation) -> Callable[[Mapping], Model]:
 
 
 def _at_rest(d: Derivation) -> sp.Matrix:
-    """The embedding with every coordinate at zero (it is linear: it does not depend
-    on them, but a constraint may be written so that it seems to)."""
-    return d.embedding.xreplace({c.symbol: 0 for c in d.topology.coordinates})
+    """The embedding at the linearisation point: every coordinate at zero, or at
+    ``[model] operating_point`` (a constraint nonlinear in the independent
+    coordinates makes it depend on them)."""
+    point = {c.symbol: sp.S.Zero for c in d.topology.coordinates}
+    point.update({d.topology.coordinate(name).symbol: value
+                  for name, value in d.operating_point.items()})
+    return d.embedding.xreplace(point)
 
 
 def _assemble(d: Derivation, values: dict, evaluate_at, embedding: sp.Matrix,

@@ -20,7 +20,8 @@ from .observers import Designs
 
 __all__ = ["to_casadi", "dynamics", "outputs", "Functions", "build_functions"]
 
-_UNARY = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log}
+_UNARY = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log,
+          sp.tanh: ca.tanh, sp.Abs: ca.fabs, sp.sign: ca.sign}
 
 
 def to_casadi(expression: sp.Expr, symbols: dict):

@@ -52,6 +52,7 @@ import numpy as np
 import scipy.linalg as la
 
 from . import reduction
+from .printing import state_combination
 from .model import Model
 from .errors import DesignError
 from .topology import ObserverSpec, Topology
@@ -192,6 +193,8 @@ def design(topology: Topology, model: Model) -> Designs:
             operator = None
         if operator is None:
             static = static_estimate_row(model)
+            if static is None and note:
+                static = static_estimate_row(inverse_model)
             return Designs(model, spec, kalman, None, notes=notes + (f"no EFO: {reason}",),
                            omitted={"efo": reason}, static=static)
         notes += (note,)
@@ -226,9 +229,11 @@ def _quasi_static_model(model: Model, spec: ObserverSpec):
     T = np.zeros((model.n_dof, len(masters)))
     T[masters] = np.eye(len(masters))
     T[slaves] = static
+    n, C = model.n_dof, np.asarray(model.C, dtype=float)
     condensed = dataclasses.replace(
         model, mass=T.T @ model.mass @ T, damping=T.T @ model.damping @ T,
         stiffness=T.T @ K @ T, forcing=T.T @ model.forcing, embedding=model.embedding @ T,
+        C=np.hstack([C[:, :n] @ T, C[:, n:2 * n] @ T, C[:, 2 * n:]]),
         states=tuple(independent[i] for i in masters) + tuple(model.states[model.n_dof:]))
     names = ", ".join(independent[i] for i in slaves)
     return condensed, (f"EFO: designed with ({names}) quasi-static, as the Kalman filter's "
@@ -406,31 +411,9 @@ def _undetectable_mode(Ad, C, states):
         pbh = np.vstack([lam * np.eye(n) - Ad, C])
         _, s, vh = np.linalg.svd(pbh)
         if s[-1] <= 1e-9 * s[0]:
-            direction = _combination(scale * vh[-1].conj(), states)
+            direction = state_combination(scale * vh[-1].conj(), states)
             return f"the mode at z = {lam.real:.6g}{lam.imag:+.3g}j, in the direction {direction},"
     return None
-
-
-def _combination(v, states, tiny=1e-6) -> str:
-    """A state direction as a readable combination: the largest entry scaled
-    to 1, entries below ``tiny`` of it left out ("F_1 + F_2", "x_a - 0.5*x_b")."""
-    v = np.asarray(v)
-    k = int(np.argmax(np.abs(v)))
-    v = v / v[k]
-    v = v.real if np.allclose(v.imag, 0, atol=tiny) else v
-    text = ""
-    for c, name in zip(v, states):
-        if abs(c) < tiny:
-            continue
-        c = complex(c) if np.iscomplexobj(v) else float(c)
-        if isinstance(c, float):
-            sign, mag = ("-" if c < 0 else "+"), abs(c)
-            term = str(name) if np.isclose(mag, 1, rtol=1e-6) else f"{mag:.3g}*{name}"
-            text += f" {sign} {term}" if text else ("-" if sign == "-" else "") + term
-        else:
-            term = f"({c.real:.3g}{c.imag:+.3g}j)*{name}"
-            text += f" + {term}" if text else term
-    return text
 
 
 def design_kalman(model: Model, spec: ObserverSpec, fail) -> KalmanDesign:
@@ -536,7 +519,9 @@ def _with_held_inputs(ss, held, Ad, Bd, C, Qd, W, units):
         Bd_h[at + i, j] = 1.0
         C_h[:, at + i] = ss.D[:, j]
     names = tuple(f"{ss.inputs[j]}_held" for j in held)
-    fed = [y for i, y in enumerate(ss.outputs) if np.any(ss.D[i, held])]
+    reach = np.abs(ss.D[:, held])
+    fed = [y for i, y in enumerate(ss.outputs)
+           if np.any(reach[i] > FEEDTHROUGH_FRACTION * reach.max(axis=0))]
     reduced = dataclasses.replace(
         ss, states=ss.states[:at] + names + ss.states[at:],
         state_units=ss.state_units[:at] + tuple(units.get(ss.inputs[j], "") for j in held)
@@ -646,7 +631,7 @@ def _through_outputs(rows: np.ndarray, Cq: np.ndarray, what: str, model: Model) 
         k = int(np.argmax(np.abs(missing).max(axis=1)))
         coordinates = model.states[: model.n_dof]
         raise NoInverse("model.measured", f"the EFO needs the {what} of "
-                                          f"{_combination(rows[k], coordinates)}, which the "
+                                          f"{state_combination(rows[k], coordinates)}, which the "
                                           f"measured outputs ({', '.join(model.outputs)}) do "
                                           "not determine")
     return P
@@ -670,8 +655,11 @@ def inverse_operator(model: Model) -> np.ndarray:
     T = _estimated_equation(model)
     Cq = _measured_coordinates(model)
     if Cq is None:
-        raise NoInverse("model.measured", "the EFO needs plain coordinates as outputs; "
-                                          f"({', '.join(model.outputs)}) are not all coordinates")
+        Cq = _position_outputs(model)
+    if Cq is None:
+        raise NoInverse("model.measured", "the EFO needs outputs that read positions only; "
+                                          f"({', '.join(model.outputs)}) read velocities or "
+                                          "inputs too")
     operator = np.array([_through_outputs(T @ K, Cq, what, model) for K, what in
                          zip((model.stiffness, model.damping, model.mass), _DERIVATIVES)])
     if not np.any(operator):

@@ -28,7 +28,12 @@ The predictor
     cable or gravity on a bench, is a constant: each estimated input not in
     the log is an unknown constant, solved for with the initial state (see
     below). A logged estimated input (a load-cell column named after it)
-    is a known input on its column of the model. (A locked load's reaction
+    is a known input on its column of the model. The filter is designed
+    with those forces as further, noiseless inputs, so it goes through the
+    observers' reductions like any filter (an unobservable rigid body left
+    out, a fast mode residualised): the initial state and the innovations
+    live on the filter's own states (``KalmanDesign.states``), fewer than the
+    plant's when a reduction applies. (A locked load's reaction
     force is neither: log it as the estimated input, or describe the locked
     actuator in its own topology.)
 

@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 
 __all__ = ["literal", "literal_single", "comment_text", "matrix_literals", "terms", "add_trees",
-           "linear_combination", "linear_text"]
+           "linear_combination", "linear_text", "state_combination"]
 
 
 def literal(value: float) -> str:
@@ -171,3 +171,25 @@ def linear_text(row, names):
     terms = [{"negative": bool(v < 0), "text": f"{literal(abs(v))}*{n}"}
              for v, n in zip(row, names) if v != 0]
     return linear_combination(terms, None, lambda t: t["text"], "0")
+
+
+def state_combination(v, states, tiny=1e-6) -> str:
+    """A state direction as a readable combination: the largest entry scaled
+    to 1, entries below ``tiny`` of it left out ("F_1 + F_2", "x_a - 0.5*x_b")."""
+    v = np.asarray(v)
+    k = int(np.argmax(np.abs(v)))
+    v = v / v[k]
+    v = v.real if np.allclose(v.imag, 0, atol=tiny) else v
+    text = ""
+    for c, name in zip(v, states):
+        if abs(c) < tiny:
+            continue
+        c = complex(c) if np.iscomplexobj(v) else float(c)
+        if isinstance(c, float):
+            sign, mag = ("-" if c < 0 else "+"), abs(c)
+            term = str(name) if np.isclose(mag, 1, rtol=1e-6) else f"{mag:.3g}*{name}"
+            text += f" {sign} {term}" if text else ("-" if sign == "-" else "") + term
+        else:
+            term = f"({c.real:.3g}{c.imag:+.3g}j)*{name}"
+            text += f" + {term}" if text else term
+    return text

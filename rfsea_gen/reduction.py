@@ -17,6 +17,7 @@ import numpy as np
 import scipy.linalg as la
 
 from .errors import DesignError
+from .printing import state_combination
 
 __all__ = ["StateSpace", "full_state_space", "observer_state_space", "reduction_cutoff_hz",
            "fast_modes", "FastMode", "AUTO_FRACTION", "reduced_process_noise"]
@@ -429,19 +430,22 @@ def observable_part(ss: StateSpace, tol: float = 1e-9, named=None) -> StateSpace
         When an unobservable, non-decaying direction has a component on an
         estimated input: that input cannot be estimated from these outputs.
     """
-    from .observers import _combination   # the one way states are named in messages
 
     n = ss.n_states
     U = _non_decaying(ss.A, _unobservable_subspace(ss.A, ss.C, tol), tol)
     if not U.shape[1]:
         return ss
+    # rounding of a residualised model (a rigid-body eigenvalue of 4e-11, not
+    # 0) leaves entries of ~1e-11 on states the direction does not involve;
+    # they would make those states "relative" to the dropped ones
+    U = np.where(np.abs(U) < tol * np.abs(U).max(axis=0, keepdims=True), 0.0, U)
     est = list(ss.estimated_rows)
     on_estimated = U[est]
     if np.linalg.norm(on_estimated) > 1e-6:
         _, _, vh = np.linalg.svd(on_estimated)
         direction = U @ vh[0]
         raise UndetectableError(f"a mode that does not decay, in the direction "
-                                f"{_combination(direction, ss.states)}, is invisible to them")
+                                f"{state_combination(direction, ss.states)}, is invisible to them")
     dropped = _dropped_states(U, est)
     kept = [i for i in range(n) if i not in dropped]
     S = np.eye(n)[:, kept]
@@ -460,7 +464,9 @@ def observable_part(ss: StateSpace, tol: float = 1e-9, named=None) -> StateSpace
                  f"it does not reach {', '.join(ss.estimated)}")
     for r, (i, rel) in enumerate(zip(kept, relative)):
         if rel:
-            notes.append(f"{names[r]} = {_combination(L[r], ss.states)}")
+            notes.append(f"the filter's state {names[r]} is {state_combination(L[r], ss.states)}: "
+                         f"{ss.states[kept[r]]} counted relative to the left-out "
+                         f"{left_out}")
     return StateSpace(states=names, state_units=tuple(ss.state_units[i] for i in kept),
                       inputs=ss.inputs, estimated=ss.estimated, outputs=ss.outputs,
                       A=A, B=L @ ss.B, C=ss.C @ S, D=ss.D, basis=ss.basis @ S,

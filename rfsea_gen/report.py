@@ -247,11 +247,15 @@ def _estimate_cells(values):
 
 
 def _simulation_section(act, figures) -> Section:
-    from .simulate import CASES, figure, simulate
+    from .simulate import default_cases, figure, simulate
 
     designs = act.observers
-    s = Section("6. Simulation of the paper's study")
-    results = {c: simulate(designs, designs.model, CASES[c]) for c in CASES}
+    control = act.topology.control
+    named = control is not None and control.stage is not None
+    cases = default_cases(designs, named)
+    s = Section("6. Simulation of the paper's study" if named else "6. Simulation")
+    s.text("; ".join(f"{c.name}: {c.describe(designs.model)}" for c in cases.values()) + ".")
+    results = {name: simulate(designs, designs.model, case) for name, case in cases.items()}
     figures["simulation"] = figure(results, f"observers and plant: {designs.model.name}")
     s.figure("simulation", "Estimates and errors (grey: settling time excluded from the RMS).")
     present = [name for name, _ in next(iter(results.values())).rms.present()]

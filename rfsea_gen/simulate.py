@@ -41,7 +41,8 @@ from .plant import quantise as quantised
 from .progress import chunked
 
 __all__ = ["CASES", "FORCE_HZ", "FORCE_RESONANCE_SHARE", "TORQUE_RESONANCE_SHARE",
-           "TORQUE_FORCE_SHARE", "Case", "plant_cases", "default_cases", "SimulationResult", "INTEGRATORS", "simulate", "simulate_batch",
+           "TORQUE_FORCE_SHARE", "Case", "plant_cases", "default_cases", "SimulationResult",
+           "INTEGRATORS", "simulate", "simulate_batch",
            "run_observers", "figure"]
 
 #: The plant integrators of an open-loop run.

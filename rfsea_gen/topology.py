@@ -35,6 +35,7 @@ __all__ = [
     "Coordinate",
     "Input",
     "Output",
+    "Force",
     "Reference",
     "ObserverSpec",
     "Conversion",
@@ -66,9 +67,15 @@ NAME_RE = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 RESERVED_SUFFIXES = ("_dot", "_ddot")
 RESERVED_PREFIXES = ("lambda_",)
 
+#: Largest magnitude of an ``[model] operating_point`` value, in the
+#: coordinate's unit: far beyond any actuator's travel, and small enough that
+#: the powers an energy may take of it stay finite in double precision.
+MAX_OPERATING_VALUE = 1e6
+
 TOP_KEYS = {
     "topology", "parameters", "coordinates", "energy", "constraints",
     "inputs", "outputs", "model", "definitions", "references", "observer", "control",
+    "forces",
 }
 REFERENCE_KINDS = ("equation", "entry", "denominator", "transfer")
 
@@ -148,6 +155,26 @@ class Output:
     text: str
     given_unit: str = ""
     factor: Fraction = Fraction(1)
+
+
+@dataclass(frozen=True)
+class Force:
+    """A non-conservative generalised force (the file's ``[forces]``):
+    ``expression`` of the coordinates, their velocities and the parameters,
+    acting on the coordinate ``acts_on`` (virtual work ``expression * d acts_on``).
+
+    ``unit`` is the coordinate's generalised-force dimension (``N`` on a
+    coordinate in ``m``, ``N*m`` on one in ``rad``); the value is in SI, as the
+    parameters it is built from. ``text`` is the expression as written.
+    """
+
+    name: str
+    acts_on: str
+    expression: sp.Expr
+    unit: Any
+    unit_text: str
+    description: str
+    text: str
 
 
 @dataclass(frozen=True)
@@ -254,6 +281,11 @@ class Topology:
     conversions: tuple[Conversion, ...] = ()
     #: the ``[outputs]`` table: sensors on expressions, which ``measured`` may name
     outputs: tuple[Output, ...] = ()
+    #: the ``[forces]`` table: non-conservative generalised forces on coordinates
+    forces: tuple[Force, ...] = ()
+    #: ``[model] operating_point``: (independent coordinate, exact SI value) pairs
+    #: the model is linearised about (the others at zero); empty: the origin
+    operating_point: tuple[tuple[str, sp.Expr], ...] = ()
 
     def coordinate(self, name: str) -> Coordinate:
         return next(c for c in self.coordinates if c.name == name)
@@ -701,10 +733,12 @@ def _build(path, raw, sha256) -> Topology:
                      c.acceleration: c.unit * per_second**2})
     inputs = _inputs(r, raw, taken, names, coordinates, dims)
     outputs = _outputs(r, raw, taken, names, coordinates, inputs, dims)
+    forces = _forces(r, raw, taken, names, coordinates, inputs, dims)
     _generated_collisions(r, name, parameters, coordinates, inputs, outputs)
     kinetic, potential, dissipation = _energies(r, raw, names, coordinates, dims)
     constraints = _constraints(r, raw, names, coordinates, dims)
     independent, measured = _model_section(r, raw, coordinates, constraints, outputs)
+    operating_point = _operating_point(r, raw, coordinates, independent)
 
     dims.update({u.symbol: u.unit for u in inputs})
     # references may print an output by its name (its expression)
@@ -719,6 +753,7 @@ def _build(path, raw, sha256) -> Topology:
         constraints=constraints, independent=independent, measured=measured,
         references=references, observer=observer, source_sha256=sha256, raw=raw,
         control=control, conversions=tuple(r.conversions), outputs=outputs,
+        forces=forces, operating_point=operating_point,
     )
 
 
@@ -833,6 +868,55 @@ def _outputs(r, raw, taken, names, coordinates, inputs, dims):
     return tuple(out)
 
 
+def _forces(r, raw, taken, names, coordinates, inputs, dims):
+    """The ``[forces]`` table: each a ``{ acts_on, unit, value, description }``, a
+    generalised force on one coordinate, in that coordinate's force unit."""
+    table = r.table(raw, "forces", required=False)
+    joule = _units.parse_unit("J")
+    by_name = {c.name: c for c in coordinates}
+    out = []
+    for fname, spec in table.items():
+        key = f"forces.{fname}"
+        r.identifier(key, fname, taken)
+        if not isinstance(spec, dict):
+            r.fail(key, 'must be a table { acts_on = "coordinate", unit = "...", '
+                        'value = "expression", description = "..." }')
+        r.keys(raw, key, {"acts_on", "unit", "value", "description"})
+        target = r.string(raw, f"{key}.acts_on")
+        if target not in by_name:
+            r.fail(f"{key}.acts_on", f"{target!r} is not a coordinate (coordinates: "
+                                     f"{', '.join(by_name)})")
+        text = _dig(raw, f"{key}.value")
+        if text is None:
+            r.fail(f"{key}.value", "missing: the force's expression of the coordinates, "
+                                   "their velocities and the parameters")
+        e = r.expression(f"{key}.value", text, _without_inputs(names, raw), coordinates)
+        _check_force_symbols(r, f"{key}.value", e, coordinates)
+        expected = joule / by_name[target].unit
+        scaled = r.scaled_unit(f"{key}.unit", r.string(raw, f"{key}.unit"))
+        if scaled.dim != expected:
+            r.fail(f"{key}.unit", f"{scaled.text!r} has dimension "
+                                  f"{_units.format_dim(scaled.dim)}, but a generalised force "
+                                  f"on {target} has dimension {_units.format_dim(expected)}")
+        found = r.dimension(f"{key}.value", e, dims)
+        if found != expected:
+            r.fail(f"{key}.value", f"{text} has dimension {_units.format_dim(found)}, but a "
+                                   f"generalised force on {target} has dimension "
+                                   f"{_units.format_dim(expected)}")
+        out.append(Force(fname, target, e, expected, scaled.si_text,
+                         r.text(raw, f"{key}.description"), text))
+        taken[fname] = "force"
+    return tuple(out)
+
+
+def _check_force_symbols(r, key, e, coordinates):
+    """A force is a function of the coordinates, their velocities and the parameters."""
+    if any(e.has(c.acceleration) for c in coordinates):
+        c = next(c for c in coordinates if e.has(c.acceleration))
+        r.fail(key, f"depends on diff({c.name}, 2): a force may use the coordinates and "
+                    "their velocities, not accelerations")
+
+
 def _check_output_symbols(r, key, e, coordinates, inputs):
     """An output is a function of the coordinates, their velocities and the parameters."""
     used = sorted(u.name for u in inputs if e.has(u.symbol))
@@ -903,7 +987,7 @@ def _constraints(r, raw, names, coordinates, dims):
 
 def _model_section(r, raw, coordinates, constraints, outputs=()):
     r.table(raw, "model")
-    r.keys(raw, "model", {"independent", "measured"})
+    r.keys(raw, "model", {"independent", "measured", "operating_point"})
     names = {c.name for c in coordinates}
     independent = r.names(raw, "model.independent", names, "coordinate")
     measured = r.names(raw, "model.measured", names | {o.name for o in outputs},
@@ -921,6 +1005,37 @@ def _model_section(r, raw, coordinates, constraints, outputs=()):
     if list(independent) != sorted(independent, key=order.index):
         r.fail("model.independent", "must list coordinates in their declaration order")
     return independent, measured
+
+
+def _operating_point(r, raw, coordinates, independent):
+    """``[model] operating_point``: a configuration of the independent coordinates,
+    each in its coordinate's unit (converted to SI, exactly), velocities zero."""
+    key = "model.operating_point"
+    table = _dig(raw, key)
+    if table is None:
+        return ()
+    if not isinstance(table, dict):
+        r.fail(key, 'must be a table of coordinate values, e.g. { theta_l = 0.5 }')
+    by_name = {c.name: c for c in coordinates}
+    out = []
+    for name in table:
+        if name not in independent:
+            what = "a dependent coordinate" if name in by_name else "not a coordinate"
+            r.fail(f"{key}.{name}", f"is {what}: the operating point gives the independent "
+                                    f"coordinates ({', '.join(independent)})")
+        value = r.number(raw, f"{key}.{name}")
+        if abs(value) > MAX_OPERATING_VALUE:   # x^4 of 1e300 would overflow every double
+            r.fail(f"{key}.{name}", f"{value:g} is out of range (at most "
+                                    f"{MAX_OPERATING_VALUE:g} in magnitude)")
+        c = by_name[name]
+        # exact: a decimal from the file stays a rational, and so its linearisation
+        si = sp.Rational(repr(value)) * sp.Rational(c.factor.numerator, c.factor.denominator)
+        if c.factor != 1:
+            r.conversions.append(Conversion(f"{key}.{name}", c.given_unit, c.unit_text,
+                                            float(c.factor), value, float(si)))
+        out.append((name, si))
+    order = list(independent)
+    return tuple(sorted(out, key=lambda pair: order.index(pair[0])))
 
 
 def _references(r, raw, names, coordinates, parameters, inputs):

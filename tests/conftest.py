@@ -10,7 +10,7 @@ import pytest
 
 import rfsea_gen
 
-from harness import DERIVE, SHIPPED, case2_columns
+from harness import DERIVE, FRESH, SHIPPED, case2_columns
 
 
 @pytest.fixture(scope="session")
@@ -21,6 +21,18 @@ def shipped_actuator():
     def get(name):
         if name not in loaded:
             loaded[name] = rfsea_gen.load(DERIVE / f"{name}.toml")
+        return loaded[name]
+    return get
+
+
+@pytest.fixture(scope="session")
+def fresh_actuator():
+    """``get(name)``: a topology of tests/data/topologies through the pipeline, once."""
+    loaded = {}
+
+    def get(name):
+        if name not in loaded:
+            loaded[name] = rfsea_gen.load(FRESH / f"{name}.toml")
         return loaded[name]
     return get
 

@@ -43,6 +43,8 @@ __all__ = ["ROOT", "DERIVE", "GENERATED", "SHIPPED", "WARNINGS", "LANGUAGES", "S
 
 ROOT = Path(__file__).resolve().parent.parent
 DERIVE = ROOT / "derive"
+#: topologies written fresh for the tests, each with hand-derived references
+FRESH = ROOT / "tests" / "data" / "topologies"
 GENERATED = ROOT / "generated"
 SHIPPED = sorted(p.stem for p in DERIVE.glob("*.toml"))
 
@@ -471,3 +473,24 @@ def kalman_estimate(kalman, known, measured, n_estimated=1):
 
 
 __all__ += ["kalman_estimate"]
+
+
+def integrated_run(designs, plant, duration, torque, force):
+    """The plant integrated exactly (zero-order-hold torque, cubic force) from
+    rest, read and quantised as ``designs`` measure it, at the observers' rate:
+    ``(t, states, measured, torque samples)``; ``torque(t)`` and ``force(t)``
+    are functions of time."""
+    from rfsea_gen.plant import plant_io, quantise, sample_states, sensor_steps
+
+    sampled = plant_io(plant, designs.model)
+    T = designs.kalman.sample_time
+    t = np.arange(int(round(duration / T)) + 1) * T
+    u = torque(t)
+    states = sample_states(sampled, T, u, force)
+    measured = quantise(sampled.measure(states), sensor_steps(designs))
+    return t, states, measured, u
+
+
+__all__ += ["integrated_run"]
+
+__all__ += ["FRESH"]

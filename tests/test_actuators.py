@@ -80,15 +80,9 @@ NAMES = sorted(EXPECTED)
 
 
 @pytest.fixture(scope="module")
-def actuator():
+def actuator(fresh_actuator):
     """``get(name)``: the actuator ``name`` of tests/data/topologies/, loaded once."""
-    loaded = {}
-
-    def get(name):
-        if name not in loaded:
-            loaded[name] = rfsea_gen.load(DATA / f"{name}.toml")
-        return loaded[name]
-    return get
+    return fresh_actuator
 
 
 def equilibria(model) -> tuple[np.ndarray, np.ndarray]:

@@ -7,6 +7,7 @@ import subprocess
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 from rfsea_gen import stage as stage_mod
 from rfsea_gen.cli import main
@@ -847,3 +848,127 @@ def test_the_files_bandwidth_sets_the_inner_loop(tmp_path, bandwidth, rotary_con
     assert ctl.gains.kp == pytest.approx(bandwidth**2 - 1)
     default = rotary_controllers("table")[2]
     assert default.gains.wc == pytest.approx(2 * default.nominal.wn)
+
+
+# --------------------------------------------------------------------------- any topology
+
+FRESH_DIR = DERIVE.parent / "tests" / "data" / "topologies"
+FRESH = sorted(p.stem for p in FRESH_DIR.glob("*.toml"))
+#: the fresh topologies whose sensors give no EFO (Kalman filter only)
+KF_ONLY = ("flange_bar", "three_mass", "torque_sensor")
+
+
+@pytest.fixture(scope="module")
+def fresh():
+    """``get(name)``: a topology of tests/data/topologies, loaded once."""
+    import rfsea_gen
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = rfsea_gen.load(FRESH_DIR / f"{name}.toml")
+        return cache[name]
+    return get
+
+
+def test_the_kf_only_topologies_are_the_ones_without_an_efo(fresh):
+    assert tuple(n for n in FRESH if fresh(n).observers.efo is None) == KF_ONLY
+
+
+@pytest.mark.parametrize("name", FRESH)
+def test_open_mode_runs_on_every_topology_without_a_controller(name, fresh, capsys):
+    """``--control open``: the profile's torque straight to the plant, the observers
+    estimating, whether or not a controller (or an EFO) exists."""
+    act = fresh(name)
+    assert main(["simulate", str(FRESH_DIR / f"{name}.toml"), "--control", "open",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    rms = out["axes"]["x"]["rms"]
+    assert out["control"] == "open" and rms["kf"] < 0.1 * _force_scale(act)
+    assert (rms["efo"] is None) == (act.observers.efo is None)
+    assert (rms["static"] is None) == (act.observers.static_row is None)
+
+
+def _force_scale(act):
+    from rfsea_gen.simulate import plant_cases
+    return plant_cases(act.observers)["paper-2"].force_amplitude
+
+
+@pytest.mark.parametrize("name", KF_ONLY)
+def test_open_mode_without_an_efo_is_the_plant_and_the_kalman_filter(name, fresh):
+    """The run equals the plant driven by the profile's torque, and the KF's estimate
+    equals its recursion on the recorded samples."""
+    from rfsea_gen.simulate import plant_cases, run_observers
+    act = fresh(name)
+    signals = act.signals
+    assert act.controller is None and "no EFO" in act.controller_note
+    prof = profile("paper-2", signals, plant_cases(act.observers))
+    r = stage_mod.simulate_axis(act.observers, signals, act.model, signals.mode("open"),
+                                Excitation.of(prof, duration=0.5, settle=0.2))
+    np.testing.assert_allclose(r.torque, prof.torque(r.t), atol=1e-15)
+    replayed = run_observers(act.observers, r.torque, r.measurements)
+    np.testing.assert_allclose(r.estimates.kf, replayed.kf, rtol=1e-9,
+                               atol=1e-9 * np.abs(replayed.kf).max())
+    assert r.estimates.efo is None and not np.isfinite(signals.load_mass)
+    assert "push" not in profile_names(signals)
+
+
+@pytest.mark.parametrize("name", KF_ONLY)
+def test_closed_modes_without_an_efo_are_refused_in_one_line(name, capsys):
+    assert main(["simulate", str(FRESH_DIR / f"{name}.toml"), "--control", "zero-force"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no EFO" in err and "--control open" in err
+
+
+def test_the_nominal_resonance_is_the_mode_that_carries_the_gain(fresh):
+    """cable_sea: the spring's 30 Hz pair carries the command -> spring torque gain,
+    not the faster capstan-cable mode at 122 Hz."""
+    from rfsea_gen.control import nominal_model
+    act = fresh("cable_sea")
+    Pn = nominal_model(act.model, act.observers)
+    n = act.model.n_plant_states
+    fastest = max(np.linalg.eigvals(act.model.A[:n, :n]), key=lambda p: p.imag)
+    assert Pn.wn / (2 * np.pi) == pytest.approx(30.03, abs=0.05)
+    assert abs(fastest) / (2 * np.pi) > 120 and Pn.zeta < 0.05
+
+
+def test_dominant_pair_weighs_each_mode_by_its_low_frequency_gain():
+    """Two decoupled modes: the slow one carries 0.9 of the DC gain, the fast one
+    0.1; the pair is the slow one whichever comes first in A."""
+    from rfsea_gen.control import dominant_pair
+
+    def mode(hz, zeta):
+        w = 2 * np.pi * hz
+        return np.array([[0.0, 1.0], [-w * w, -2 * zeta * w]]), w
+    (A1, w1), (A2, w2) = mode(30.0, 0.02), mode(120.0, 0.1)
+    A = scipy.linalg.block_diag(A2, A1)
+    b = np.array([0.0, 1.0, 0.0, 1.0])
+    c = np.array([0.1 * w2 * w2, 0.0, 0.9 * w1 * w1, 0.0])
+    assert abs(dominant_pair(A, b, c)) == pytest.approx(w1)
+    c_fast = np.array([0.9 * w2 * w2, 0.0, 0.1 * w1 * w1, 0.0])
+    assert abs(dominant_pair(A, b, c_fast)) == pytest.approx(w2)
+    assert dominant_pair(np.diag([-1.0, -2.0]), np.ones(2), np.ones(2)) is None
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_the_shipped_nominal_models_keep_their_only_complex_pair(name, shipped_actuator):
+    """One complex pair: the old rule (the largest imaginary part) and the new agree,
+    so the shipped controllers (and their golden headers) do not move."""
+    from rfsea_gen.control import nominal_model
+    act = shipped_actuator(name)
+    Pn = nominal_model(act.model, act.observers)
+    n = act.model.n_plant_states
+    poles = np.linalg.eigvals(act.model.A[:n, :n])
+    assert np.sum(poles.imag > 1e-9 * np.abs(poles).max()) == 1
+    assert Pn.wn == pytest.approx(abs(max(poles, key=lambda p: p.imag)), rel=1e-12)
+
+
+def test_an_inner_loop_unstable_by_itself_is_named(fresh):
+    """cable_sea: tuned on the right (30 Hz) resonance, the inner loop still goes
+    unstable through the capstan-cable mode the nominal model leaves out; the
+    note says so instead of blaming the impedances."""
+    act = fresh("cable_sea")
+    assert act.controller is None
+    note = act.controller_note
+    assert "inner force loop (60.1 Hz, tuned on the 30 Hz resonance)" in note
+    assert "unstable on cable_sea by itself" in note and "impedance" not in note

@@ -50,6 +50,23 @@ def test_values(text, expected):
     assert parse(text, NAMES) == expected
 
 
+@pytest.mark.parametrize("text, expected", [
+    ("tanh(x/v)", sympy.tanh(x / v)),
+    ("abs(x - y)", sympy.Abs(x - y)),
+    ("sign(v)", sympy.sign(v)),
+    ("abs(-2) + sign(-3)", sympy.Integer(1)),
+    ("tanh(0)", sympy.Integer(0)),
+])
+def test_non_smooth_and_hyperbolic_functions(text, expected):
+    assert parse(text, NAMES) == expected
+
+
+@pytest.mark.parametrize("name", ["tanh", "abs", "sign"])
+def test_new_functions_must_be_called(name):
+    with pytest.raises(ExprError, match=f"function '{name}' must be called"):
+        parse(f"2*{name}", NAMES)
+
+
 def test_integers_are_integers():
     assert isinstance(parse("42", {}), sympy.Integer)
 

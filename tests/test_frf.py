@@ -171,18 +171,6 @@ DATA = Path(__file__).resolve().parent / "data" / "topologies"
 FRESH = sorted(p.stem for p in DATA.glob("*.toml"))
 
 
-@pytest.fixture(scope="module")
-def fresh_actuator():
-    """``get(name)``: a topology of tests/data/topologies through the pipeline, once."""
-    loaded = {}
-
-    def get(name):
-        if name not in loaded:
-            loaded[name] = rfsea_gen.load(DATA / f"{name}.toml")
-        return loaded[name]
-    return get
-
-
 def _exact_roots(polynomial, values):
     """Roots of a symbolic numerator at ``values``, in exact rational arithmetic."""
     exact = {s: sp.Rational(values[s.name]) for s in polynomial.free_symbols

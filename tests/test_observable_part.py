@@ -79,7 +79,7 @@ def test_a_rigid_body_of_several_states_is_counted_relative():
     assert all(name.endswith("_rel") for name in ss.states[:2])
     assert ss.notes[0].startswith("left out ") and ss.notes[0].endswith("does not reach F")
     for name in ss.states[:2]:
-        assert any(n.startswith(f"{name} = ") for n in ss.notes), ss.notes
+        assert any(n.startswith(f"the filter's state {name} is ") for n in ss.notes), ss.notes
     # the quotient has the full model's transfer from u, and from the force state, to y
     e_full, e_red = np.eye(5)[:, [4]], np.eye(3)[:, [2]]
     for s in (0.3j, 2.0 + 7j):

@@ -339,19 +339,22 @@ def test_a_wrong_q_filter_is_still_refused():
     assert err.key == "observer.q_filter.order" and "improper" in err.message
 
 
-def test_an_output_that_is_not_a_coordinate_omits_the_efo(kf_only):
-    """The EFO needs plain coordinates: with ``measured_coordinates_matrix``
-    None (an expression output), it is left out with a note."""
-    act = kf_only["chain-motor-and-spring"][0]
+def test_an_output_that_reads_a_velocity_omits_the_efo():
+    """The EFO's inverse reads positions: plain coordinates, or ``[outputs]``
+    that combine positions only (a torque sensor). An output with a velocity
+    term (``measured_coordinates_matrix`` None and a velocity column in ``C``)
+    leaves it out with a note."""
     full = small(three_mass(("theta_m", "theta_g", "theta_l")))[0]
     assert inverse_operator(full).shape == (3, 1, 3)
 
     class Expressions(type(full)):
         measured_coordinates_matrix = None
-    with pytest.raises(NoInverse, match="plain coordinates"):
-        inverse_operator(Expressions(**{f.name: getattr(full, f.name)
-                                        for f in dataclasses.fields(full)}))
-    assert act.observers.efo is None
+    fields = {f.name: getattr(full, f.name) for f in dataclasses.fields(full)}
+    assert inverse_operator(Expressions(**fields)).shape == (3, 1, 3)   # positions only
+    fields["C"] = full.C.copy()
+    fields["C"][0, full.n_dof] = 1e-3          # a tachometer term on the first sensor
+    with pytest.raises(NoInverse, match="read velocities"):
+        inverse_operator(Expressions(**fields))
 
 
 @pytest.mark.slow
@@ -441,14 +444,16 @@ def test_replay_runs_the_kalman_filter_alone(kf_only, tmp_path):
     assert estimates_csv(result).splitlines()[0] == "t,kf_F_ext"
 
 
-def test_a_torque_output_keeps_the_static_estimate_without_the_efo():
-    """An ``[outputs]`` torque sensor (not a plain coordinate): no EFO, but the
-    static estimate is the sensed spring torque itself (``tau_ext = -tau_s`` at
-    rest), and the KF tracks the force on the full model."""
+def test_a_torque_output_gives_the_efo_and_the_static_estimate():
+    """A motor encoder and an ``[outputs]`` torque sensor (not a plain
+    coordinate, but positions only): the EFO exists, its static estimate is
+    the sensed spring torque itself (``tau_ext = -tau_s`` at rest), and both
+    observers track the force on the full model."""
     from topologies import rotary_sensed
 
     m, d = small(rotary_sensed())
-    assert d.efo is None and "plain coordinates" in d.omitted["efo"]
+    assert d.observers == ("kf", "efo")
     np.testing.assert_allclose(d.static_row, [0.0, -1.0], atol=1e-12)
     r = simulate(d, m, CASES["paper-2"])
     assert r.rms.kf < 0.02 * CASES["paper-2"].force_amplitude, r.rms
+    assert r.rms.efo < 0.1 * CASES["paper-2"].force_amplitude, r.rms

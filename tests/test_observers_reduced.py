@@ -15,15 +15,21 @@ import pytest
 
 import rfsea_gen
 from rfsea_gen import observers
-from rfsea_gen.plant import plant_io, quantise, sample_states, sensor_steps
 from rfsea_gen.simulate import CASES, simulate
 
-from harness import kalman_estimate
+from harness import integrated_run, kalman_estimate
 from topologies import FLANGE
 
 #: the flange joint with its torque on the flange (a direct drive on the flange)
 ON_FLANGE = FLANGE.replace('acts_on = "theta_m", description = "motor torque"',
                            'acts_on = "theta_f", description = "torque on the flange"')
+#: the flange joint sensed by a torque sensor on its series spring alone
+TORQUE_ONLY = (FLANGE.replace('measured = ["theta_m", "theta_f"]', 'measured = ["tau_s"]')
+               .replace("[observer.sensors.theta_m]\nrange = 6.283185307179586\ncounts = 4096\n\n"
+                        "[observer.sensors.theta_f]\nrange = 6.283185307179586\nbits = 16\n",
+                        "[observer.sensors.tau_s]\nstep = 0.003\n")
+               .replace("[model]", '[outputs]\ntau_s = { value = "K_t*(theta_m/N - theta_f)", '
+                        'unit = "N*m", description = "spring torque sensor" }\n\n[model]'))
 FORCE, FORCE_HZ = 5.0, 1.0        # N*m on the link
 TORQUE, TORQUE_HZ = 20.0, 30.0    # N*m on the flange: its quasi-static deflection is ~10 steps
 DURATION, SETTLE = 1.5, 0.5
@@ -33,7 +39,7 @@ DURATION, SETTLE = 1.5, 0.5
 def joints(tmp_path_factory):
     directory = tmp_path_factory.mktemp("feedthrough")
     out = {}
-    for name, text in (("motor", FLANGE), ("flange", ON_FLANGE)):
+    for name, text in (("motor", FLANGE), ("flange", ON_FLANGE), ("torque", TORQUE_ONLY)):
         path = directory / f"{name}.toml"
         path.write_text(text)
         out[name] = rfsea_gen.load(path)
@@ -45,12 +51,8 @@ def _force(t):
 
 
 def _rms(designs, plant) -> float:
-    sampled = plant_io(plant, designs.model)
-    T = designs.kalman.sample_time
-    t = np.arange(int(round(DURATION / T)) + 1) * T
-    torque = TORQUE * np.sin(2 * np.pi * TORQUE_HZ * t)
-    states = sample_states(sampled, T, torque, _force)
-    measured = quantise(sampled.measure(states), sensor_steps(designs))
+    t, _, measured, torque = integrated_run(
+        designs, plant, DURATION, lambda t: TORQUE * np.sin(2 * np.pi * TORQUE_HZ * t), _force)
     estimate = kalman_estimate(designs.kalman, torque[:, None], measured)
     keep = t >= SETTLE
     return float(np.sqrt(np.mean((estimate[keep] - _force(t[keep])) ** 2)))
@@ -99,3 +101,15 @@ def test_the_efo_holds_the_residualised_coordinate_quasi_static(joints):
     r = simulate(d, joints["motor"].model, CASES["paper-2"])
     assert r.rms.efo < 0.08 * CASES["paper-2"].force_amplitude, r.rms
     assert r.rms.kf < r.rms.efo < r.rms.static
+
+
+def test_a_torque_sensor_behind_a_fast_mode_keeps_its_names_and_static_estimate(joints):
+    """The flange residualised and the motor angle left out (a torque sensor
+    alone): the velocities keep their names (no rounding makes them
+    "relative"), the link angle is counted relative to the motor, and the
+    static estimate (the sensed torque, with the flange quasi-static) exists
+    although the EFO does not."""
+    d = joints["torque"].observers
+    assert d.kalman.states == ("theta_l_rel", "theta_m_dot", "theta_l_dot", "tau_ext")
+    assert d.efo is None
+    np.testing.assert_allclose(d.static_row, [-1.0], rtol=1e-9)

@@ -11,10 +11,11 @@ from rfsea_gen.errors import DesignError, TopologyError
 from rfsea_gen.lagrange import derive
 from rfsea_gen.logs import log_for
 from rfsea_gen.model import numeric_model
-from rfsea_gen.plant import plant_io, quantise, sample_states, sensor_steps, simulate_log
+from rfsea_gen.plant import plant_io, simulate_log
 from rfsea_gen.topology import loads
 
-from harness import LANGUAGES, WARNINGS, compiler, kalman_estimate, read_rows, run, write_rows
+from harness import (LANGUAGES, WARNINGS, compiler, integrated_run, kalman_estimate, read_rows,
+                     run, write_rows)
 from topologies import (ROTARY, ROTARY_SENSED_STEP, ROTARY_TORQUE_OUTPUT, rotary_sensed,
                         small)
 
@@ -36,12 +37,8 @@ def _run(designs, plant):
     """The plant integrated exactly (zero-order-hold torque, cubic force) from rest,
     read and quantised as ``designs`` measure it, and the KF's estimate of the
     external torque: ``(t, states, measured, estimate)``."""
-    sampled = plant_io(plant, designs.model)
-    T = designs.kalman.sample_time
-    t = np.arange(int(round(DURATION / T)) + 1) * T
-    torque = TORQUE * np.sin(2 * np.pi * TORQUE_HZ * t)
-    states = sample_states(sampled, T, torque, _force)
-    measured = quantise(sampled.measure(states), sensor_steps(designs))
+    t, states, measured, torque = integrated_run(
+        designs, plant, DURATION, lambda t: TORQUE * np.sin(2 * np.pi * TORQUE_HZ * t), _force)
     return t, states, measured, kalman_estimate(designs.kalman, torque[:, None], measured)
 
 

@@ -295,3 +295,35 @@ def test_cli_needs_exactly_one_source(capsys, log_csv):
             main(["identify", str(DERIVE / "rfsea_twomass.toml"), *extra])
         assert stop.value.code == 2
         assert "--frf" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- reduced filters
+
+FRESH_DIR = DERIVE.parent / "tests" / "data" / "topologies"
+
+
+@pytest.mark.parametrize("name, fewer", [("torque_sensor", "an unobservable rigid body"),
+                                         ("flange_bar", "a residualised flange mode")])
+def test_a_reduced_filter_is_fitted_on_its_own_states(name, fewer):
+    """The plant's filter has fewer states than the plant (``fewer``): the initial
+    state and the constant force are solved on the filter's states, the
+    innovations are white at the truth and a fit recovers the motor's J_m, B_m."""
+    import rfsea_gen
+    act = rfsea_gen.load(FRESH_DIR / f"{name}.toml")
+    log = chirp_log(act.model, act.topology.observer, seconds=10.0, seed=3)
+    log.columns.pop(act.model.estimated[0], None)       # not logged: a constant
+    predictor = Predictor(act.derivation, log)
+    truth = np.array([p.value for p in act.topology.parameters])
+    kf = predictor._filter(act.model, None)[0]
+    assert kf.Ad.shape[0] < act.model.n_plant_states, fewer
+    assert predictor.rms(truth) == pytest.approx(1.0, abs=0.1)
+    start = derive(act.topology.with_values({"J_m": 1.2 * _value(act, "J_m"),
+                                             "B_m": 0.8 * _value(act, "B_m")}))
+    result = identify_log(start, log, fit=["J_m", "B_m"])
+    for p in ("J_m", "B_m"):
+        assert result.parameters[p] == pytest.approx(_value(act, p), rel=0.01), p
+        assert abs(result.parameters[p] - _value(act, p)) < 6 * result.stderr[p], p
+
+
+def _value(act, name):
+    return next(p.value for p in act.topology.parameters if p.name == name)

@@ -1,5 +1,7 @@
 """The paper's simulation study: observers driven by an integrated plant."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -262,3 +264,101 @@ def test_unknown_open_loop_integrator_is_located(shipped_actuator):
     with pytest.raises(DesignError, match="unknown integrator 'euler'") as err:
         simulate(act.observers, act.model, CASES["paper-1"], integrator="euler")
     assert err.value.key == "integrator"
+
+
+# --------------------------------------------------------------------------- cases of any plant
+
+def _fresh_dir():
+    from harness import ROOT
+    return ROOT / "tests" / "data" / "topologies"
+
+
+FRESH = sorted(p.stem for p in _fresh_dir().glob("*.toml"))
+
+
+@pytest.fixture(scope="module")
+def fresh():
+    """``get(name)``: a topology of tests/data/topologies, loaded once."""
+    import rfsea_gen
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = rfsea_gen.load(_fresh_dir() / f"{name}.toml")
+        return cache[name]
+    return get
+
+
+@pytest.mark.parametrize("name", FRESH)
+def test_the_default_cases_are_scaled_from_the_plant(name, fresh):
+    """Amplitude: the random walk's spread in a second; the torque below the lowest
+    resonance, its steady effect a share of the force; never the paper's 50."""
+    act = fresh(name)
+    designs = act.observers
+    cases = sim_mod.default_cases(designs, named_application=False)
+    one, two = cases["paper-1"], cases["paper-2"]
+    q = designs.spec.random_walk[designs.model.estimated[0]]
+    assert one.force_amplitude == two.force_amplitude == pytest.approx(np.sqrt(q), rel=5e-3)
+    assert one.torque_amplitude == 0 and two.torque_amplitude > 0
+    n = act.model.n_plant_states
+    poles = np.linalg.eigvals(act.model.A[:n, :n])
+    lowest = min(abs(p) for p in poles if p.imag > 1e-9) / (2 * np.pi)
+    assert two.torque_hz == pytest.approx(sim_mod.TORQUE_RESONANCE_SHARE * lowest, rel=5e-3)
+    assert two.force_hz <= min(1.0, 0.1 * lowest) * 1.005
+    assert one.duration * two.force_hz >= 3 - 1e-9
+    assert two.force_amplitude != CASES["paper-2"].force_amplitude
+
+
+def test_the_scaled_torque_is_a_share_of_the_force_at_the_spring(shipped_actuator):
+    """fsea (no named application) is scaled: its torque moves the static estimate by
+    TORQUE_FORCE_SHARE of the force amplitude at low frequency, as the paper's
+    0.0552 N m moved the RFSEA's by 0.44 of 50 N."""
+    from rfsea_gen.control import nominal_model
+    act = shipped_actuator("fsea")
+    case = sim_mod.default_cases(act.observers, named_application=False)["paper-2"]
+    gain = abs(nominal_model(act.model, act.observers).gain)
+    assert case.torque_amplitude * gain == pytest.approx(
+        sim_mod.TORQUE_FORCE_SHARE * case.force_amplitude, rel=5e-3)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_a_named_application_keeps_the_papers_cases(name, shipped_actuator):
+    act = shipped_actuator(name)
+    control = act.topology.control
+    named = control is not None and control.stage is not None
+    cases = sim_mod.default_cases(act.observers, named)
+    assert (cases == CASES) == named
+    assert named == (name in ("rfsea", "rfsea_twomass"))
+
+
+@pytest.mark.parametrize("name", FRESH)
+def test_the_cli_case_names_the_estimated_input_in_its_units(name, fresh, capsys):
+    from rfsea_gen.cli import main
+    act = fresh(name)
+    force = act.model.estimated[0]
+    unit = act.topology.unit_text(force)
+    description = next(u.description for u in act.topology.inputs if u.name == force)
+    assert main(["simulate", str(_fresh_dir() / f"{name}.toml"), "--case", "paper-1",
+                 "--force-amplitude", "2.5", "--force-hz", "0.5", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    text = out["cases"]["paper-1"]["description"]
+    assert text.startswith(f"{force} ({description}): 2.5 {unit} at 0.5 Hz"), text
+    assert "external force" not in text or description.startswith("external force")
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("--force-amplitude", "nan", "expected a finite number at least 0"),
+    ("--force-amplitude", "-3", "expected a finite number at least 0"),
+    ("--force-amplitude", "lots", "expected a finite number at least 0"),
+    ("--force-hz", "0", "expected a finite number above 0"),
+    ("--force-hz", "inf", "expected a finite number above 0"),
+    ("--force-hz", "500", "must be below half the sample rate (500 Hz)"),
+    ("--force-hz", "0.001", "must be at least 0.005 Hz"),
+])
+def test_bad_force_options_are_one_line_errors(option, value, message, capsys):
+    from rfsea_gen.cli import main
+    path = str(_fresh_dir() / "three_mass.toml")
+    assert main(["simulate", path, option, value]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1
+    assert f"{option}: {value}: {message}" in captured.err

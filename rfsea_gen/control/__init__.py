@@ -50,8 +50,8 @@ from .controller import Controller, StateSpaceBlock, controller_matrices
 from .defaults import DAMPING_RATIO, MASS_FACTOR, STIFFNESS_FRACTIONS, locked_stiffness, \
     scaled_impedances
 from .design import (DIFFERENTIATOR_LADDER, ControllerDesign, ControllerGains, ControlUnits,
-                     NominalModel, Signals, control_signals, design_controller, load_dynamics,
-                     nominal_model)
+                     NominalModel, Signals, control_signals, design_controller, dominant_pair,
+                     load_dynamics, nominal_model)
 from .labels import header_text
 from .modes import BASE_MODES, IMPEDANCE_LIMIT, Mode, mode, mode_names
 from .stability import STABILITY_MARGIN, check_stability, closed_loop
@@ -60,7 +60,7 @@ __all__ = [
     "BASE_MODES", "IMPEDANCE_LIMIT", "Mode", "mode", "mode_names",
     "NominalModel", "ControllerGains", "ControlUnits", "Signals", "ControllerDesign",
     "DIFFERENTIATOR_LADDER", "control_signals", "design_controller", "nominal_model",
-    "load_dynamics",
+    "dominant_pair", "load_dynamics",
     "STIFFNESS_FRACTIONS", "MASS_FACTOR", "DAMPING_RATIO", "locked_stiffness",
     "scaled_impedances", "header_text",
     "StateSpaceBlock", "controller_matrices", "Controller",

@@ -79,7 +79,7 @@ from ..units import UnitError, format_dim, parse_unit
 from .controller import StateSpaceBlock
 from .defaults import locked_stiffness, scaled_impedances
 from .modes import Mode, mode, mode_names
-from .stability import check_stability
+from .stability import check_stability, closed_loop
 
 __all__ = ["NominalModel", "ControllerGains", "ControlUnits", "Signals", "ControllerDesign",
            "DIFFERENTIATOR_LADDER", "control_signals", "design_controller", "nominal_model",
@@ -375,8 +375,9 @@ def control_signals(model: Model, designs: Designs, spec: ControlSpec | None = N
     it, so its estimate is left out), and the load's mass and damping, which
     only the EFO's operator gives, are NaN (nothing in ``open`` mode uses them;
     the ``push`` profile is then not offered). ``spec`` is the topology's
-    ``[control]`` section (None: scaled default targets, no stage). Raises a :class:`ControlError` at key ``inputs`` when
-    the topology has no known input to actuate.
+    ``[control]`` section (None: scaled default targets, no stage). Raises a
+    :class:`ControlError` at key ``inputs`` when the topology has no known
+    input to actuate.
     """
     if not model.inputs:
         raise ControlError(model.path, "inputs", "the controller needs a known input (an "
@@ -437,9 +438,11 @@ def design_controller(model: Model, designs: Designs,
     ------
     ControlError
         At ``model.path``: key ``inputs`` when the topology has no known input
-        to actuate; ``control.impedance.<name>`` when no differentiator
-        cutoff keeps the file's target ``<name>`` stable, ``control`` when
-        none keeps the scaled defaults stable.
+        to actuate; ``model.measured`` without an EFO; ``control`` (or
+        ``control.bandwidth`` with a ``[control]`` table) when the inner loop
+        is unstable on the model by itself; ``control.impedance.<name>``
+        when no differentiator cutoff keeps the file's target ``<name>``
+        stable, ``control`` when none keeps the scaled defaults stable.
     """
     signals = control_signals(model, designs, spec)
     _need_efo(model, designs)
@@ -452,6 +455,7 @@ def design_controller(model: Model, designs: Designs,
                             tau_d=1 / (10 * wc), wc=wc, zeta_c=zc, wf=wc, wq=wc, wd=0.0)
     loop = StateSpaceBlock(*tustin(*_inner_loop(Pn, signals.c_force, len(model.outputs), gains),
                                    T))
+    _check_inner_loop(model, designs, signals, Pn, gains, loop, spec)
     failed = None
     for factor in DIFFERENTIATOR_LADDER:
         gains = replace(gains, wd=factor * wc)
@@ -467,6 +471,32 @@ def design_controller(model: Model, designs: Designs,
     raise ControlError(model.path, f"control.impedance.{failed}", f"impedance-{failed}: no "
                        f"differentiator cutoff keeps it stable on {model.name}; choose a "
                        "stiffer-damped or heavier impedance")
+
+
+def _check_inner_loop(model, designs, signals, Pn, gains, loop, spec) -> None:
+    """Refuse an inner force loop that is unstable on the model by itself (the
+    ``zero-force`` mode, no impedance): no differentiator can help it, and the
+    message names the resonance it was tuned on and where it goes unstable (a
+    transmission mode the second-order nominal model leaves out, say)."""
+    ctl = ControllerDesign(**{f.name: getattr(signals, f.name) for f in fields(Signals)},
+                           nominal=Pn, gains=replace(gains, wd=gains.wc), loop=loop,
+                           impedance=StateSpaceBlock(*tustin(*_differentiator(gains.wc),
+                                                             signals.sample_time)))
+    m = ctl.mode("zero-force")
+    try:
+        check_stability(ctl, model, designs, m)
+        return
+    except ControlError:
+        pass
+    eig = np.linalg.eigvals(closed_loop(ctl, model, designs, m))
+    worst = eig[int(np.argmax(np.abs(eig)))]
+    hz = abs(np.log(complex(worst))) / (2 * np.pi * signals.sample_time)
+    key = "control.bandwidth" if spec is not None else "control"
+    raise ControlError(model.path, key, f"the inner force loop ({gains.wc / (2 * np.pi):.3g} "
+                       f"Hz, tuned on the {Pn.wn / (2 * np.pi):.3g} Hz resonance) is unstable "
+                       f"on {model.name} by itself: a closed-loop pole at {hz:.3g} Hz "
+                       f"(|z| = {abs(worst):.4g}), a mode the second-order nominal model "
+                       "leaves out")
 
 
 def _unstable_target(ctl: ControllerDesign, model: Model, designs: Designs) -> str | None:
