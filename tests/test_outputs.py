@@ -219,20 +219,22 @@ int main(int argc, char **argv) {
 
 @pytest.mark.slow
 def test_generated_code_reads_the_torque_sensor(tmp_path, capsys):
-    """``generate`` on a torque-sensor topology: the Python module and the C header
-    (strict flags) give the design's KF estimate on the integrated plant."""
+    """``generate`` on a torque-sensor topology: both observers exist (the sensor
+    reads positions only), and the Python module and the C header (strict
+    flags) give the design's KF estimate on the integrated plant."""
     import importlib.util
 
     path = tmp_path / "rotary_sensed.toml"
     path.write_text(rotary_sensed())
     assert main(["generate", str(path), "--out", str(tmp_path / "gen")]) == 0
-    assert "no EFO" in capsys.readouterr().err       # a note, not an error
+    assert "no EFO" not in capsys.readouterr().err   # the sensor reads positions only
     folder = tmp_path / "gen" / "rotary_sensed"
     spec = importlib.util.spec_from_file_location("sensed_observer",
                                                   folder / "rotary_sensed_observer.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.MEASURED == ("theta_m", "tau_s")
+    assert module.OBSERVERS == ("kf", "efo")
     model, designs = small(rotary_sensed())
     t, _, measured, expected = _run(designs, model)
     torque = TORQUE * np.sin(2 * np.pi * TORQUE_HZ * t)
