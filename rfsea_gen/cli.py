@@ -453,7 +453,8 @@ def cmd_simulate(args) -> int:
         _plot_path(args.plot)
     act = _load(args.topology, args.param)
     designs = act.observers
-    plant = _load(args.plant).model if args.plant else designs.model
+    plant_act = _load(args.plant) if args.plant else act
+    plant = plant_act.model if args.plant else designs.model
     all_cases = _simulation_cases(args, act)
     if args.control or args.profile or args.impedance:
         return _simulate_closed_loop(args, act, plant, all_cases)
@@ -463,7 +464,9 @@ def cmd_simulate(args) -> int:
     for c in cases:
         with progress_bar(f"simulate {c}", enabled=not args.json, unit="sample") as bar:
             results[c] = simulate(designs, plant, all_cases[c], progress=bar,
-                                  integrator=args.integrator or "exact", label=label)
+                                  integrator=args.integrator or "exact", label=label,
+                                  derivation=plant_act.derivation)
+    integration = next(iter(results.values())).integration
     force_unit = act.topology.unit_text(designs.model.estimated[0])
     if args.plot:
         _save_plot(figure(results, f"observers: {designs.model.name}, plant: {plant.name}"),
@@ -473,9 +476,10 @@ def cmd_simulate(args) -> int:
             "observer": designs.model.name, "plant": plant.name,
             "sample_time": designs.kalman.sample_time,
             "estimated": designs.model.estimated[0], "unit": force_unit,
+            "integration": integration,
             "cases": {c: {"description": r.case.description, "settle_s": r.case.settle,
                           "rms": r.rms.as_dict()} for c, r in results.items()}})
-    print(f"observers on {designs.model.name}, plant {plant.name}, "
+    print(f"observers on {designs.model.name}, plant {plant.name} ({integration}), "
           f"{1 / designs.kalman.sample_time:g} Hz, quantised encoders")
     for c, r in results.items():
         print(f"  {c}: {r.case.description}; RMS error after {r.case.settle:g} s:")

@@ -4,8 +4,9 @@ The continuous dynamics come straight from the reduced equations of motion
 (translated node by node from sympy to CasADi, never through text), so
 they hold for nonlinear topologies too. The discrete step and the observer
 steps are built from the designs. The generated Python and C are tested
-against them (the simulations integrate the linear plant directly, with
-numpy and scipy).
+against them; a simulation of a nonlinear plant integrates :func:`dynamics`
+(:class:`~rfsea_gen.plant.NonlinearPlant`), a linear plant is integrated
+directly with numpy and scipy.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import sympy as sp
 from .lagrange import Derivation
 from .observers import Designs
 
-__all__ = ["to_casadi", "dynamics", "outputs", "Functions", "build_functions"]
+__all__ = ["to_casadi", "dynamics", "outputs", "signals", "Functions", "build_functions"]
 
 _UNARY = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log,
           sp.tanh: ca.tanh, sp.Abs: ca.fabs, sp.sign: ca.sign}
@@ -115,8 +116,14 @@ def dynamics(d: Derivation) -> ca.Function:
 def outputs(d: Derivation) -> ca.Function:
     """``h(x, p) -> y``: the measured signals (dependent coordinates through the
     constraints, ``[outputs]`` through their expressions)."""
+    return signals(d, d.outputs)
+
+
+def signals(d: Derivation, names) -> ca.Function:
+    """``h(x, p) -> y``: the coordinates or ``[outputs]`` entries ``names`` (a
+    plant read by another model's sensors)."""
     x, _, p, mapping, _ = _symbols(d)
-    values = [to_casadi(d.measured_expression(name), mapping) for name in d.outputs]
+    values = [to_casadi(d.measured_expression(name), mapping) for name in names]
     return ca.Function("h", [x, p], [ca.vertcat(*values)], ["x", "p"], ["y"])
 
 

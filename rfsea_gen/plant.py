@@ -25,21 +25,35 @@ Sensors
 
 Integration
     The torque is digital: it is held over each sample (zero-order hold),
-    while the external force varies continuously. Two integrators:
+    while the external force varies continuously. A linear plant
+    (:class:`SampledPlant`) has two integrators, a nonlinear one
+    (:class:`NonlinearPlant`) the first:
 
-    * :meth:`SampledPlant.advance`, ``solve_ivp`` (DOP853, rtol 1e-10, an
-      absolute tolerance scaled to each coordinate) over one sample;
+    * ``advance``, ``solve_ivp`` (DOP853, rtol 1e-10, an absolute tolerance
+      scaled to each coordinate) over one sample, the one sampling loop of
+      both kinds (:func:`sample_by_steps`);
     * :func:`plant_discretisation`, exact for a linear plant:
       ``x[k+1] = Phi x[k] + Gamma tau[k] + f[k]`` with ``Phi``, ``Gamma`` the
       exact zero-order-hold discretisation and ``f[k]`` the exact response to
       the external force taken as piecewise linear or as a local cubic on a
       grid ``substeps`` times finer than the sample time (through the
       augmented matrix exponential); :func:`sample_states` runs it open loop.
+
+Nonlinear plants
+    A plant whose derivation is not linear is integrated through its full
+    reduced equations (:func:`rfsea_gen.numeric.dynamics`, CasADi), never
+    through its linearisation: :func:`nonlinear_plant` starts it at rest at
+    its operating point (the origin without one), its holding inputs applied
+    on top of the torque. The observers, linear about that point, read
+    deviations: :meth:`NonlinearPlant.measure` gives the absolute signals
+    (what the encoders count), :attr:`NonlinearPlant.offset` their values at
+    the point. A nonlinear plant with massless coordinates is refused (its
+    accelerations are not all defined).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import math
 
@@ -52,7 +66,8 @@ from .lti import recurse
 from .model import Model
 from .observers import Designs, zoh
 
-__all__ = ["SampledPlant", "plant_io", "measurement_matrix", "sensor_steps", "quantise",
+__all__ = ["SampledPlant", "NonlinearPlant", "nonlinear_plant", "sample_by_steps",
+           "plant_io", "measurement_matrix", "sensor_steps", "quantise",
            "plant_discretisation", "FORCE_HOLDS", "Discretisation", "sample_states",
            "simulate_log"]
 
@@ -99,6 +114,135 @@ class SampledPlant:
 
         return solve_ivp(rhs, (t0, t1), x, method="DOP853", rtol=1e-10,
                          atol=self.atol).y[:, -1]
+
+    @property
+    def initial(self) -> np.ndarray:
+        """The state a run starts from: rest at the origin (the linearisation point)."""
+        return np.zeros(len(self.A))
+
+    #: the signals at the initial state (the linear plant is in deviations already)
+    offset = 0.0
+    #: which plant is integrated, and how, in words
+    kind = "linear plant"
+
+
+@dataclass(frozen=True)
+class NonlinearPlant:
+    """The full reduced equations ``x' = f(x, u)`` of a nonlinear plant, ``x = [q; q']``.
+
+    ``f`` and ``h`` are the CasADi dynamics and the observers' signals at the
+    plant's parameter values; ``initial`` is the operating point at rest,
+    ``holding`` the known inputs that hold it (the torque is added to the
+    first), ``offset`` the signals there. ``linear`` is the plant's
+    linearisation there (its tolerances, its model).
+    """
+
+    linear: SampledPlant
+    f: object
+    h: object
+    initial: np.ndarray
+    holding: np.ndarray
+    offset: np.ndarray
+    n_estimated: int
+    kind = "nonlinear plant"
+
+    @property
+    def model(self) -> Model:
+        return self.linear.model
+
+    def _augmented(self, x: np.ndarray, force: float) -> np.ndarray:
+        extra = np.zeros(self.n_estimated)
+        if self.n_estimated:
+            extra[0] = force
+        return np.concatenate([x, extra])
+
+    def measure(self, x: np.ndarray) -> np.ndarray:
+        """The absolute signals (not deviations) of states one per row."""
+        x = np.atleast_2d(x)
+        aug = np.hstack([x, np.zeros((len(x), self.n_estimated))])
+        return np.asarray(self.h.map(len(x))(aug.T)).T.reshape(len(x), -1)
+
+    def advance(self, x: np.ndarray, t0: float, t1: float, torque: float, force) -> np.ndarray:
+        """The state at ``t1`` from ``x`` at ``t0``: the holding inputs and ``torque``
+        (on the first known input) held, ``force(t)`` on the first estimated input."""
+        u = self.holding.copy()
+        if u.size:
+            u[0] += torque
+        n = len(x)
+
+        def rhs(t, x):
+            return np.asarray(self.f(self._augmented(x, float(force(t))), u)).ravel()[:n]
+
+        return solve_ivp(rhs, (t0, t1), x, method="DOP853", rtol=1e-10,
+                         atol=self.linear.atol).y[:, -1]
+
+
+def nonlinear_plant(derivation, observer_model: Model) -> NonlinearPlant:
+    """The nonlinear plant of ``derivation`` (the plant's), read by ``observer_model``'s
+    sensors, at the topology's parameter values.
+
+    Raises
+    ------
+    DesignError
+        At the plant's file, key ``coordinates``: the plant has massless
+        coordinates (its full equations give them no acceleration); see also
+        :func:`plant_io`.
+    """
+    import casadi as ca
+
+    from . import numeric
+    from .model import numeric_model
+
+    d = derivation
+    linear = plant_io(numeric_model(d), observer_model)
+    try:
+        dynamics = numeric.dynamics(d)
+    except ValueError:
+        from .model import massless_coordinates
+
+        massless = massless_coordinates(d)
+        names = ", ".join(d.independent_coordinates[i].name for i in massless)
+        have = "has" if len(massless) == 1 else "have"
+        raise DesignError(d.topology.path, "coordinates", f"cannot simulate the nonlinear "
+                          f"plant {d.topology.name}: ({names}) {have} no inertia, so its full "
+                          "equations give no acceleration there; give it a mass, or "
+                          "simulate a linear plant") from None
+    values = [p.value for p in d.topology.parameters]
+    x = ca.SX.sym("x", len(d.states))
+    u = ca.SX.sym("u", len(d.inputs))
+    f = ca.Function("f", [x, u], [dynamics(x, u, values)])
+    h_sym = numeric.signals(d, observer_model.outputs)
+    h = ca.Function("h", [x], [h_sym(x, values)])
+    point = {str(k): float(v) for k, v in d.operating_point.items()}
+    q = [point.get(c.name, 0.0) for c in d.independent_coordinates]
+    initial = np.concatenate([q, np.zeros(len(q))])
+    held = {name: _holding_value(v, d) for name, v in d.holding.items()}
+    holding = np.array([held.get(name, 0.0) for name in d.inputs])
+    plant = NonlinearPlant(linear, f, h, initial, holding, np.zeros(len(observer_model.outputs)),
+                           len(d.estimated))
+    return replace(plant, offset=plant.measure(initial)[0])
+
+
+def _holding_value(value, d) -> float:
+    """An exact holding value at the topology's parameter values."""
+    return float(value.xreplace(d.topology.values) if hasattr(value, "xreplace") else value)
+
+
+def sample_by_steps(plant, T: float, torque: np.ndarray, force, progress=None,
+                    text: str = "") -> np.ndarray:
+    """The plant's states at the sample instants ``k T`` from ``plant.initial``, open
+    loop, by ``plant.advance`` over each sample (a :class:`SampledPlant` or a
+    :class:`NonlinearPlant`); ``progress`` as :func:`rfsea_gen.progress.chunked`."""
+    from .progress import chunked
+
+    n_samples = len(torque)
+    x = plant.initial
+    states = np.empty((n_samples, len(x)))
+    for chunk in chunked(n_samples, progress, text):
+        for k in chunk:
+            states[k] = x
+            x = plant.advance(x, k * T, (k + 1) * T, torque[k], force)
+    return states
 
 
 def plant_io(plant: Model, observer_model: Model, actuated: bool = False) -> SampledPlant:

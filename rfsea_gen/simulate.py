@@ -8,9 +8,15 @@ a tight ``solve_ivp`` integration to about 1e-14 for the paper's cases. ``integr
 (DOP853, tight tolerances) one sample interval at a time instead, the
 reference the tests compare against. The encoders are quantised; the
 observers run on the quantised samples only, as linear recursions
-(:mod:`rfsea_gen.lti`). The plant may be a different topology from the
-observers' model (two-mass observers on the unlumped plant reproduce
-Fig. 9).
+(:mod:`rfsea_gen.lti`). A plant whose derivation is nonlinear (given as
+``derivation``) is integrated through its full equations with ``solve_ivp``
+whatever the integrator (:class:`~rfsea_gen.plant.NonlinearPlant`), from its
+operating point with its holding inputs; the observers read the deviations
+of the quantised signals from their values there, are told the torque (the
+deviation from the holding input), and the true force is the case's.
+:attr:`SimulationResult.integration` says which plant was integrated, and
+how. The plant may be a different topology from the observers' model
+(two-mass observers on the unlumped plant reproduce Fig. 9).
 
 Inputs, for any topology: a case's force drives the FIRST estimated input of
 the plant (other estimated inputs are zero) and its torque the FIRST known
@@ -36,12 +42,12 @@ from .estimates import Estimates, error_statistics, estimates_figure
 from .model import Model
 from .observers import Designs
 from .lti import recurse
-from .plant import SampledPlant, plant_discretisation, plant_io, sample_states, sensor_steps
+from .plant import (SampledPlant, nonlinear_plant, plant_discretisation, plant_io,
+                    sample_by_steps, sample_states, sensor_steps)
 from .plant import quantise as quantised
-from .progress import chunked
 
 __all__ = ["CASES", "FORCE_HZ", "FORCE_RESONANCE_SHARE", "TORQUE_RESONANCE_SHARE",
-           "TORQUE_FORCE_SHARE", "Case", "plant_cases", "default_cases", "SimulationResult",
+           "TORQUE_FORCE_SHARE", "FREE_GAIN_FLOOR", "Case", "plant_cases", "default_cases", "SimulationResult",
            "INTEGRATORS", "simulate", "simulate_batch",
            "run_observers", "figure"]
 
@@ -108,6 +114,9 @@ TORQUE_RESONANCE_SHARE = 0.75
 #: The scaled torque's locked-load reaction as a share of the force amplitude
 #: (the paper's 0.0552 N m makes 22 N at the RFSEA's spring, 0.44 of 50 N).
 TORQUE_FORCE_SHARE = 0.5
+#: Below this fraction of the locked-load reaction, the free-load gain counts
+#: as zero (its rounding residue, not a gain).
+FREE_GAIN_FLOOR = 1e-6
 
 
 def plant_cases(designs: Designs) -> dict[str, Case]:
@@ -127,8 +136,9 @@ def plant_cases(designs: Designs) -> dict[str, Case]:
     * the torque at :data:`TORQUE_RESONANCE_SHARE` of that resonance, its
       amplitude the one whose steady effect on the static estimate with the
       load free (the controller's nominal gain) is :data:`TORQUE_FORCE_SHARE`
-      of the force amplitude; without a static estimate, whose reaction at
-      the locked load is;
+      of the force amplitude; without a static estimate, or when that effect
+      vanishes (a load its own stiffness holds), whose reaction at the locked
+      load is;
     * at least three periods of the force (3 s at 1 Hz), the first second
       left out of the RMS.
 
@@ -143,7 +153,12 @@ def plant_cases(designs: Designs) -> dict[str, Case]:
         FORCE_RESONANCE_SHARE * resonance))
     torque_hz = 8 * force_hz if resonance is None else _rounded(
         TORQUE_RESONANCE_SHARE * resonance)
-    gain = _free_load_gain(designs) or _locked_reaction(model)
+    locked = _locked_reaction(model)
+    gain = _free_load_gain(designs)
+    # a load held by its own stiffness (gravity about a point) makes the
+    # torque's steady share of the static estimate vanish: use the locked
+    # reaction then, not an amplitude blown up by rounding
+    gain = gain if gain > FREE_GAIN_FLOOR * locked else locked
     torque = _rounded(TORQUE_FORCE_SHARE * amplitude / gain) if gain > 0 else 0.0
     where = "scaled from the plant"
     duration = max(3.0, 3.0 / force_hz)      # three periods of the force at least
@@ -223,6 +238,9 @@ class SimulationResult:
     rms: Estimates             # RMS error of each estimate after the settling time
     force_name: str = ""       # the estimated input the estimates are of
     force_unit: str = ""       # its unit, as the topology writes it
+    #: the plant integrated, and how: "linear plant, exact", "linear plant,
+    #: solve_ivp" or "nonlinear plant, solve_ivp"
+    integration: str = "linear plant, exact"
 
 
 def _torque(plant: SampledPlant, case: Case, T: float, n_samples: int) -> np.ndarray:
@@ -248,13 +266,7 @@ def _plant_samples(plant: SampledPlant, case: Case, T: float, n_samples: int,
         if progress is not None:
             progress(n_samples, n_samples, text)
         return states, torque
-    x = np.zeros(len(plant.A))
-    states = np.empty((n_samples, len(x)))
-    for chunk in chunked(n_samples, progress, text):
-        for k in chunk:
-            states[k] = x
-            x = plant.advance(x, k * T, (k + 1) * T, torque[k], case.force)
-    return states, torque
+    return sample_by_steps(plant, T, torque, case.force, progress, text), torque
 
 
 def _known_inputs(designs: Designs, torque, measured: np.ndarray) -> np.ndarray:
@@ -313,7 +325,7 @@ def run_observers(designs: Designs, torque: np.ndarray, measured: np.ndarray) ->
 
 def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,
              progress=None, integrator: str = "exact", substeps: int = 10,
-             label: str = "") -> SimulationResult:
+             label: str = "", derivation=None) -> SimulationResult:
     """Run one case: integrate the plant, sample and quantise, run the observers.
 
     The estimates are those of the first estimated input of the observers'
@@ -324,23 +336,34 @@ def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,
     docstring); ``substeps`` is the exact integrator's force grid per sample.
     ``progress(done, total, text)``, if given, is called after each chunk of
     integrated samples (:mod:`rfsea_gen.progress`). ``label`` describes the
-    force in the result's description (:meth:`Case.describe`).
+    force in the result's description (:meth:`Case.describe`). ``derivation``
+    is the plant's: when it is not linear the plant integrated is the
+    nonlinear one at the derivation's parameter values (see the module
+    docstring), by ``solve_ivp`` whatever ``integrator`` says.
 
     Raises
     ------
     DesignError
         At the observers' topology, key ``integrator``: an unknown integrator;
-        see also :func:`~rfsea_gen.plant.plant_io`.
+        see also :func:`~rfsea_gen.plant.plant_io` and
+        :func:`~rfsea_gen.plant.nonlinear_plant`.
     """
     _check_integrator(designs, integrator)
-    sampled = plant_io(plant, designs.model)
+    if derivation is not None and not derivation.linear:
+        sampled, integrator = nonlinear_plant(derivation, designs.model), "ivp"
+    else:
+        sampled = plant_io(plant, designs.model)
     T = designs.kalman.sample_time
     n_samples = int(round(case.duration / T)) + 1
     states, torque = _plant_samples(sampled, case, T, n_samples, integrator, substeps, progress)
     measured = sampled.measure(states)
     if quantise:
         measured = quantised(measured, sensor_steps(designs))
-    return _result(designs, plant, case, T, torque, measured, label=label)
+    if sampled.kind == "nonlinear plant":
+        measured = measured - sampled.offset     # the observers read deviations
+    how = "exact" if integrator == "exact" else "solve_ivp"
+    return replace(_result(designs, plant, case, T, torque, measured, label=label),
+                   integration=f"{sampled.kind}, {how}")
 
 
 def simulate_batch(designs: Designs, plants, case: Case, quantise: bool = True,
