@@ -478,13 +478,19 @@ def cmd_simulate(args) -> int:
             "estimated": designs.model.estimated[0], "unit": force_unit,
             "integration": integration,
             "cases": {c: {"description": r.case.description, "settle_s": r.case.settle,
-                          "rms": r.rms.as_dict()} for c, r in results.items()}})
+                          "rms": r.rms.as_dict(),
+                          **({"swing": r.swing} if r.swing else {})}
+                      for c, r in results.items()}})
     print(f"observers on {designs.model.name}, plant {plant.name} ({integration}), "
           f"{1 / designs.kalman.sample_time:g} Hz, quantised encoders")
     for c, r in results.items():
         print(f"  {c}: {r.case.description}; RMS error after {r.case.settle:g} s:")
         for line in _estimate_lines(r.rms, unit=force_unit):
             print(line)
+        if r.swing:
+            print("    largest swing from the operating point: " + ", ".join(
+                f"{name} {value:.3g} {act.topology.unit_text(name)}"
+                for name, value in r.swing.items()))
     return 0
 
 

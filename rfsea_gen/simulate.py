@@ -33,7 +33,7 @@ their recursions run as one batch.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -241,6 +241,10 @@ class SimulationResult:
     #: the plant integrated, and how: "linear plant, exact", "linear plant,
     #: solve_ivp" or "nonlinear plant, solve_ivp"
     integration: str = "linear plant, exact"
+    #: for a nonlinear plant, each measured signal's largest deviation from the
+    #: operating point (how far the run left the point the observers are
+    #: linearised about); empty for a linear plant
+    swing: dict = field(default_factory=dict)
 
 
 def _torque(plant: SampledPlant, case: Case, T: float, n_samples: int) -> np.ndarray:
@@ -359,11 +363,14 @@ def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,
     measured = sampled.measure(states)
     if quantise:
         measured = quantised(measured, sensor_steps(designs))
+    swing = {}
     if sampled.kind == "nonlinear plant":
         measured = measured - sampled.offset     # the observers read deviations
+        swing = {name: float(v) for name, v in
+                 zip(designs.model.outputs, np.abs(measured).max(axis=0, initial=0.0))}
     how = "exact" if integrator == "exact" else "solve_ivp"
     return replace(_result(designs, plant, case, T, torque, measured, label=label),
-                   integration=f"{sampled.kind}, {how}")
+                   integration=f"{sampled.kind}, {how}", swing=swing)
 
 
 def simulate_batch(designs: Designs, plants, case: Case, quantise: bool = True,

@@ -146,6 +146,10 @@ def test_the_nonlinear_plant_follows_the_lagrange_equations(pendulum, amplitude)
     absolute = result.measurements + np.array([THETA_M, THETA_L])
     assert np.abs(absolute - lagrange_by_hand(case, result.t)).max() < 1e-8
     assert result.integration == "nonlinear plant, solve_ivp"
+    # the swing the result reports is the run's largest deviation from the point
+    np.testing.assert_allclose(list(result.swing.values()),
+                               np.abs(result.measurements).max(axis=0), rtol=0, atol=0)
+    assert set(result.swing) == {"theta_m", "theta_l"}
 
 
 def test_the_plant_starts_held_at_its_operating_point(pendulum):
@@ -219,14 +223,20 @@ def test_the_cli_says_the_nonlinear_plant_was_integrated(tmp_path, capsys, argv,
     out = capsys.readouterr().out
     assert said in out
     if argv:
-        assert json.loads(out)["integration"] == "nonlinear plant, solve_ivp"
+        document = json.loads(out)
+        assert document["integration"] == "nonlinear plant, solve_ivp"
+        assert set(document["cases"]["paper-1"]["swing"]) == {"theta_m", "theta_l"}
+    else:
+        assert "largest swing from the operating point: theta_m " in out
 
 
 def test_the_cli_says_the_linear_plant_was_integrated(capsys):
     from harness import DERIVE
 
     assert main(["simulate", str(DERIVE / "rfsea.toml"), "--case", "paper-1", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["integration"] == "linear plant, exact"
+    document = json.loads(capsys.readouterr().out)
+    assert document["integration"] == "linear plant, exact"
+    assert "swing" not in document["cases"]["paper-1"]
 
 
 def test_the_scaled_torque_of_a_gravity_held_link_is_the_locked_reaction(pendulum):
