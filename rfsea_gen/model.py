@@ -23,7 +23,7 @@ damping couplings of the other equations, sensors that read velocities).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping
 
 import numpy as np
@@ -32,7 +32,7 @@ import sympy as sp
 from .lagrange import Derivation, augmented_state_space, damped_massless
 
 __all__ = ["Model", "numeric_model", "parametric_model", "evaluate", "massless_coordinates",
-           "first_order_coordinates"]
+           "first_order_coordinates", "held_static"]
 
 
 @dataclass(frozen=True)
@@ -402,6 +402,29 @@ def _condensation(stiffness: np.ndarray, massless: tuple) -> np.ndarray:
     T[kept, range(len(kept))] = 1.0
     T[zero] = -np.linalg.solve(stiffness[np.ix_(zero, zero)], stiffness[np.ix_(zero, kept)])
     return T
+
+
+def held_static(model: "Model", coordinates: tuple) -> "Model":
+    """``model`` with the independent ``coordinates`` held quasi-static: each
+    follows the others through its springs (``q_s = -K_ss^-1 K_sm q_m``, the
+    static condensation :func:`_condensation` applies to massless coordinates,
+    here to coordinates whose inertia a reduction neglects). Its second-order
+    matrices, embedding and measurement rows are the condensed ones; its state
+    names drop the held coordinates' positions (the first-order ``A``, ``B``
+    stay the full model's: this is a model for a model inverse).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        When no spring holds the coordinates (``K_ss`` singular).
+    """
+    T = _condensation(model.stiffness, tuple(coordinates))
+    kept = [i for i in range(model.n_dof) if i not in coordinates]
+    return replace(model, mass=T.T @ model.mass @ T, damping=T.T @ model.damping @ T,
+                   stiffness=T.T @ model.stiffness @ T, forcing=T.T @ model.forcing,
+                   embedding=model.embedding @ T,
+                   C=_condensed_rows(np.asarray(model.C, dtype=float), T),
+                   states=tuple(model.states[i] for i in kept) + tuple(model.states[model.n_dof:]))
 
 
 def _condensed_rows(C: np.ndarray, T: np.ndarray) -> np.ndarray:

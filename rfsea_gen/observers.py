@@ -53,7 +53,7 @@ import scipy.linalg as la
 
 from . import reduction
 from .printing import state_combination
-from .model import Model
+from .model import Model, held_static
 from .errors import DesignError
 from .topology import ObserverSpec, Topology
 
@@ -221,20 +221,10 @@ def _quasi_static_model(model: Model, spec: ObserverSpec):
     if not slaves or not masters or getattr(model, "n_plant_states", 2 * model.n_dof) \
             != 2 * model.n_dof or np.any(model.forcing[slaves]):
         return model, None
-    K = model.stiffness
     try:
-        static = -np.linalg.solve(K[np.ix_(slaves, slaves)], K[np.ix_(slaves, masters)])
+        condensed = held_static(model, tuple(slaves))
     except np.linalg.LinAlgError:
         return model, None
-    T = np.zeros((model.n_dof, len(masters)))
-    T[masters] = np.eye(len(masters))
-    T[slaves] = static
-    n, C = model.n_dof, np.asarray(model.C, dtype=float)
-    condensed = dataclasses.replace(
-        model, mass=T.T @ model.mass @ T, damping=T.T @ model.damping @ T,
-        stiffness=T.T @ K @ T, forcing=T.T @ model.forcing, embedding=model.embedding @ T,
-        C=np.hstack([C[:, :n] @ T, C[:, n:2 * n] @ T, C[:, 2 * n:]]),
-        states=tuple(independent[i] for i in masters) + tuple(model.states[model.n_dof:]))
     names = ", ".join(independent[i] for i in slaves)
     return condensed, (f"EFO: designed with ({names}) quasi-static, as the Kalman filter's "
                        "reduction holds it")
@@ -502,19 +492,16 @@ def _with_held_inputs(ss, held, Ad, Bd, C, Qd, W, units):
     inserted before the estimated inputs: ``h[k+1] = u[k]`` and
     ``y[k] = C x[k] + D h[k]``, exact for inputs held over each sample (the
     sample ``y[k]`` is taken while ``u[k-1]`` is applied)."""
-    n, k = ss.n_states, len(held)
-    at = n - len(ss.estimated)
-    order = list(range(at)) + list(range(n, n + k)) + list(range(at, n))
+    k, at = len(held), ss.n_states - len(ss.estimated)
 
-    def grow(X, rows=True, cols=True):
-        out = np.zeros(((n + k) if rows else X.shape[0], (n + k) if cols else X.shape[1]))
-        out[(slice(0, n) if rows else slice(None)), (slice(0, n) if cols else slice(None))] = X
-        return out[np.ix_(order if rows else range(out.shape[0]),
-                          order if cols else range(out.shape[1]))]
+    def grow(X, axes):
+        """``X`` with ``k`` zero rows/columns inserted at ``at`` along ``axes``."""
+        for axis in axes:
+            X = np.insert(X, [at] * k, 0.0, axis=axis)
+        return X
 
-    Ad_h, Qd_h, W_h = grow(Ad), grow(Qd), grow(W)
-    Bd_h = grow(Bd, cols=False)
-    C_h = grow(C, rows=False)
+    Ad_h, Qd_h, W_h = grow(Ad, (0, 1)), grow(Qd, (0, 1)), grow(W, (0, 1))
+    Bd_h, C_h = grow(Bd, (0,)), grow(C, (1,))
     for i, j in enumerate(held):
         Bd_h[at + i, j] = 1.0
         C_h[:, at + i] = ss.D[:, j]
@@ -526,7 +513,7 @@ def _with_held_inputs(ss, held, Ad, Bd, C, Qd, W, units):
         ss, states=ss.states[:at] + names + ss.states[at:],
         state_units=ss.state_units[:at] + tuple(units.get(ss.inputs[j], "") for j in held)
         + ss.state_units[at:],
-        basis=np.hstack([ss.basis[:, :at], np.zeros((ss.basis.shape[0], k)), ss.basis[:, at:]]),
+        basis=grow(ss.basis, (1,)),
         notes=tuple(ss.notes) + (f"the filter holds ({', '.join(ss.inputs[j] for j in held)}) "
                                  f"as the states ({', '.join(names)}): the reduction feeds "
                                  f"them through to ({', '.join(fed)}), and a sample sees "
