@@ -150,7 +150,7 @@ class Actuator:
     def observers(self):
         from .observers import design
 
-        return design(self.topology, self.model)
+        return design(self.topology, self.model, self.derivation)
 
     @functools.cached_property
     def _control(self) -> "_ControlOutcome":

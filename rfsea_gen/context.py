@@ -24,7 +24,7 @@ from .printing import (add_trees, comment_text, linear_text, literal, literal_si
                        matrix_literals, terms)
 from .topology import DEFAULT_LIMIT_COUNTS
 
-__all__ = ["context", "kalman_rest", "efo_rest", "state_bounds", "BOUND_MARGIN"]
+__all__ = ["context", "kalman_rest", "efo_rest", "state_bounds", "ekf_bounds", "BOUND_MARGIN"]
 
 #: The state bounds of the generated filters are this many times the largest
 #: state that measurements within their sensor limits can drive them to.
@@ -115,6 +115,7 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
             "overflow": [_overflow_weight(b) for b in kf_bound],
         },
         "efo": _efo_context(designs, steps),
+        "ekf": _ekf_context(designs, derivation),
     }
     # the runtime form of the KF reads these from a struct (rfsea_gen.gains)
     from .gains import gains_context, kalman_gains
@@ -191,6 +192,56 @@ def _efo_context(designs: Designs, steps) -> dict | None:
         "bound_square": [[_both(b * b) for b in row] for row in efo_bound],
         "overflow": [[_overflow_weight(b) for b in row] for row in efo_bound],
         "STATIC": matrix_literals(efo_static),
+    }
+
+
+def ekf_bounds(designs: Designs) -> np.ndarray:
+    """The largest ``|x - x0|`` the generated extended Kalman filter accepts, per
+    state: ``BOUND_MARGIN`` times what samples within their limits drive the
+    filter linearised at its start to (as :func:`state_bounds` for the KF)."""
+    e = designs.ekf
+    _, limits = _sensor_scales(designs)
+    gain = e.gain0
+    phi = e.F0 @ (np.eye(e.n) - gain @ e.H0)
+    bound = BOUND_MARGIN * _l1_gain(phi, e.F0 @ gain) @ limits
+    return np.minimum(np.where(bound > 0, bound, _LARGEST_BOUND), _LARGEST_BOUND)
+
+
+def _ekf_context(designs: Designs, derivation) -> dict | None:
+    """The extended Kalman filter, printed: its programmes (CasADi's instructions)
+    and constants (None for a model without one)."""
+    from .ekf import pack, packed_pairs
+    from .instructions import BINARY, programme
+
+    e = designs.ekf
+    if e is None:
+        return None
+    bound = ekf_bounds(designs)
+    predict, update = programme(e.predict), programme(e.update)
+    inline = {"input", "output", "const", "assign", "neg", "sq", "twice", "inv", "sign",
+              "add", "sub", "mul", "div", "fmin", "fmax"}
+    used = sorted({row[0] for prog in (predict, update) for row in prog["code"]} - inline)
+    units = [comment_text(u) for u in e.state_units]
+    start = ", ".join(f"{s} = {v:.6g} {u}" for s, v, u in zip(e.states, e.x0, units)
+                      if v) or "every state zero"
+    held = ", ".join(f"{name} = {v:.6g} {comment_text(designs.model.units.get(name, ''))}"
+                     for name, v in zip(e.inputs, e.u0) if v)
+    return {
+        "n": e.n, "n_packed": len(packed_pairs(e.n)), "substeps": e.substeps,
+        "fastest_hz": literal(e.fastest_hz), "estimate_state": e.estimate_index,
+        "states": [{"name": s, "index": i, "unit": u}
+                   for i, (s, u) in enumerate(zip(e.states, units))],
+        "start_text": comment_text(start + (f"; held by {held}" if held else "")),
+        "x0": [_both(v) for v in e.x0], "u0": [_both(v) for v in e.u0],
+        "P0": [_both(v) for v in pack(e.P0)],
+        "P0_matrix": matrix_literals(e.P0), "Qd": matrix_literals(e.Qd), "R": matrix_literals(e.R),
+        "bound": [_both(b) for b in bound], "bound_square": [_both(b * b) for b in bound],
+        "packed": [{"index": k, "row": i, "col": j, "diagonal": i == j,
+                    "bound_square": _both(bound[i] * bound[i])}
+                   for k, (i, j) in enumerate(packed_pairs(e.n))],
+        "predict_programme": predict, "update_programme": update, "functions": used,
+        "binary": sorted(set(BINARY.values()) & set(used)),
+        "operations": predict["operations"] + update["operations"],
     }
 
 

@@ -149,11 +149,15 @@ class Designs:
     notes: tuple = ()
     omitted: dict = field(default_factory=dict)
     static: np.ndarray | None = None
+    #: the extended Kalman filter (:class:`~rfsea_gen.ekf.EKFDesign`) of a
+    #: nonlinear model, None for a linear one (or when it cannot be made: then
+    #: ``omitted["ekf"]`` says why)
+    ekf: object | None = None
 
     @property
     def observers(self) -> tuple:
-        """The observers that exist, of ``("kf", "efo")``."""
-        return ("kf",) + ("efo",) * (self.efo is not None)
+        """The observers that exist, of ``("kf", "efo", "ekf")``."""
+        return ("kf",) + ("efo",) * (self.efo is not None) + ("ekf",) * (self.ekf is not None)
 
     @property
     def static_row(self) -> np.ndarray | None:
@@ -161,13 +165,15 @@ class Designs:
         return self.efo.static_row if self.efo is not None else self.static
 
 
-def design(topology: Topology, model: Model) -> Designs:
+def design(topology: Topology, model: Model, derivation=None) -> Designs:
     """Design the observers from a topology's ``[observer]`` section.
 
     The Kalman filter is designed whenever the estimated inputs are
     detectable, on the part of the model that reaches them
     (:func:`observer_model`). The EFO is designed when its model inverse
-    exists; otherwise ``efo`` is None and a note says why.
+    exists; otherwise ``efo`` is None and a note says why. Given the
+    ``derivation`` of a nonlinear model, the extended Kalman filter is
+    designed too (:func:`rfsea_gen.ekf.design_ekf`), or left out with a note.
 
     Raises
     ------
@@ -180,6 +186,19 @@ def design(topology: Topology, model: Model) -> Designs:
                             "the sample time, the sensors and the noise model")
     fail = _failer(topology)
     _check_sample_time(model, spec, fail)
+    linear = _linear_designs(topology, model, spec, fail)
+    if derivation is None or derivation.linear:
+        return linear
+    from .ekf import NoEKF, design_ekf
+    try:
+        return dataclasses.replace(linear, ekf=design_ekf(derivation, model, spec, fail))
+    except NoEKF as why:
+        return dataclasses.replace(linear, notes=linear.notes + (f"no EKF: {why.message}",),
+                                   omitted={**linear.omitted, "ekf": why.message})
+
+
+def _linear_designs(topology: Topology, model: Model, spec, fail) -> Designs:
+    """The Kalman filter and the EFO (see :func:`design`)."""
     kalman = design_kalman(model, spec, fail)
     inverse_model, notes = model, kalman.notes
     try:
