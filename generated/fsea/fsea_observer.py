@@ -33,11 +33,7 @@ header does the same.
 
 import numpy as np
 
-__all__ = ["TS", "STATES", "INPUTS", "MEASURED", "ESTIMATED", "AD", "BD", "C", "L",
-           "EFO_AF", "EFO_BF", "EFO_G", "EFO_H", "LIMITS", "KF_REST", "KF_BOUND", "EFO_REST",
-           "EFO_STATIC", "EFO_BOUND", "STATUS_MEASUREMENT", "STATUS_INPUT", "STATUS_RANGE",
-           "STATUS_STATE", "OBSERVERS", "OMITTED", "KalmanFilter", "ExternalForceObserver",
-           "estimate"]
+__all__ = ["TS", "STATES", "INPUTS", "MEASURED", "ESTIMATED", "AD", "BD", "C", "L", "EFO_AF", "EFO_BF", "EFO_G", "EFO_H", "LIMITS", "KF_REST", "KF_BOUND", "EFO_REST", "EFO_STATIC", "EFO_BOUND", "STATUS_MEASUREMENT", "STATUS_INPUT", "STATUS_RANGE", "STATUS_STATE", "OBSERVERS", "OMITTED", "KalmanFilter", "ExternalForceObserver", "estimate"]
 
 TS = 0.001
 STATES = ("theta_m", "x_l", "theta_m_dot", "x_l_dot", "F_ext", )
@@ -276,14 +272,15 @@ _KERNEL = {}
 
 def _kernel():
     """Impulse responses from [measured..., inputs...] to [KF, EFO] estimates
-    (the KF's alone in a module without an EFO)."""
+    (the KF's alone in a module without an EFO; the EKF is not linear)."""
     if not _KERNEL:
         kf = _kf_responses()
-        efo = _efo_responses() if "efo" in OBSERVERS else kf[:0]
+        has_efo = "efo" in OBSERVERS
+        efo = _efo_responses() if has_efo else kf[:0]
         taps = max(len(kf), len(efo))
-        h = np.zeros((taps, len(OBSERVERS), kf.shape[2]))
+        h = np.zeros((taps, 1 + has_efo, kf.shape[2]))
         h[: len(kf), 0, :] = kf[:, 0, :]
-        if len(OBSERVERS) > 1:
+        if has_efo:
             h[: len(efo), 1, : efo.shape[2]] = efo[:, 0, :]
         _KERNEL["h"] = h
     return _KERNEL["h"]
