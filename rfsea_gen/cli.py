@@ -478,7 +478,8 @@ def cmd_simulate(args) -> int:
             "estimated": designs.model.estimated[0], "unit": force_unit,
             "integration": integration,
             "cases": {c: {"description": r.case.description, "settle_s": r.case.settle,
-                          "rms": r.rms.as_dict(),
+                          "rms": {**r.rms.as_dict(),
+                                  **({"ekf": r.ekf_rms} if r.ekf is not None else {})},
                           **({"swing": r.swing} if r.swing else {})}
                       for c, r in results.items()}})
     print(f"observers on {designs.model.name}, plant {plant.name} ({integration}), "
@@ -487,6 +488,8 @@ def cmd_simulate(args) -> int:
         print(f"  {c}: {r.case.description}; RMS error after {r.case.settle:g} s:")
         for line in _estimate_lines(r.rms, unit=force_unit):
             print(line)
+        if r.ekf is not None:
+            print(f"    {'EKF':15s} {r.ekf_rms:8.3f} {force_unit}")
         if r.swing:
             print("    largest swing from the operating point: " + ", ".join(
                 f"{name} {value:.3g} {act.topology.unit_text(name)}"

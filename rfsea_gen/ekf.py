@@ -91,6 +91,7 @@ class EKFDesign:
     estimated: tuple
     x0: np.ndarray          # the start: the operating point at rest
     u0: np.ndarray          # the known inputs that hold it
+    y0: np.ndarray          # the measured signals there
     P0: np.ndarray          # the start's a-priori covariance (full, symmetric)
     F0: np.ndarray          # d phi / d x at the start
     H0: np.ndarray          # d h / d x at the start
@@ -210,6 +211,7 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     phi = rk4(f, x, u, T, substeps)
     F, H = ca.jacobian(phi, x), ca.jacobian(y, x)
     F0, H0 = _evaluate(F, x, u, x0, u0), _evaluate(H, x, u, x0, u0)
+    y0 = _evaluate(y, x, u, x0, u0).ravel()
     W, R = _covariances(model, spec, fail)
     if W.shape != (n, n):
         raise NoEKF(f"the process noise is written for {W.shape[0]} states, the extended "
@@ -218,7 +220,7 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     P0 = _steady_covariance(F0, H0, Qd, R, model.outputs)
     predict, update, step = _functions(x, u, phi, F, y, H, Qd, R, n, len(d.estimated))
     return EKFDesign(T, substeps, tuple(d.states), tuple(d.state_units), tuple(d.inputs),
-                     tuple(d.outputs), tuple(d.estimated), x0, u0, P0, F0, H0, Qd, R,
+                     tuple(d.outputs), tuple(d.estimated), x0, u0, y0, P0, F0, H0, Qd, R,
                      fastest_hz, predict, update, step)
 
 

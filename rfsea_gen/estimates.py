@@ -81,8 +81,9 @@ def error_statistics(estimates: Estimates, true_force: np.ndarray,
     return errors.map(rms), errors.map(lambda e: float(np.mean(e)))
 
 
-#: Line colour of each estimate in a figure.
-COLOURS = {"static": "tab:gray", "efo": "tab:blue", "kf": "tab:red"}
+#: Line colour of each estimate in a figure (and of the extended Kalman
+#: filter's, which a nonlinear model's simulation adds).
+COLOURS = {"static": "tab:gray", "efo": "tab:blue", "kf": "tab:red", "ekf": "tab:green"}
 
 
 def estimates_figure(columns: dict, title: str = ""):
@@ -90,7 +91,8 @@ def estimates_figure(columns: dict, title: str = ""):
 
     ``columns`` maps a column title to ``(result, settling time)``; a result
     has ``t``, ``true_force``, ``estimates`` and ``rms`` (:class:`Estimates`)
-    and ``force_name`` and ``force_unit``. Returns a :class:`matplotlib.figure.Figure` made
+    and ``force_name`` and ``force_unit``, and may have ``ekf`` and ``ekf_rms``
+    (the extended Kalman filter's estimate, None without one). Returns a :class:`matplotlib.figure.Figure` made
     without pyplot, so no backend is chosen or switched.
     """
     from matplotlib.figure import Figure
@@ -101,11 +103,14 @@ def estimates_figure(columns: dict, title: str = ""):
         top, bottom = axes[0, col], axes[1, col]
         unit = r.force_unit
         top.plot(r.t, r.true_force, "k", lw=2, label=f"true {r.force_name}")
-        for name, est in r.estimates.present():
-            text, colour = Estimates.LABELS[name], COLOURS[name]
+        lines = [(Estimates.LABELS[name], COLOURS[name], est, getattr(r.rms, name))
+                 for name, est in r.estimates.present()]
+        if getattr(r, "ekf", None) is not None:
+            lines.append(("EKF", COLOURS["ekf"], r.ekf, r.ekf_rms))
+        for text, colour, est, error in lines:
             top.plot(r.t, est, color=colour, lw=1, label=text)
             bottom.plot(r.t, est - r.true_force, color=colour, lw=1,
-                        label=f"{text}: RMS {getattr(r.rms, name):.2f} {unit}")
+                        label=f"{text}: RMS {error:.2f} {unit}")
         top.set_title(label, fontsize=9)
         top.set_ylabel(f"{r.force_name} [{unit}]")
         bottom.set_ylabel(f"estimation error [{unit}]")

@@ -89,7 +89,9 @@ def document(designs: Designs, derivation, controller=None, context: dict | None
         Its topology names the document.
     controller : ControllerDesign, optional
         None for a topology without one (``"control"`` is then null). Without
-        an EFO, ``"efo"`` is null and ``"omitted"`` says why.
+        an EFO, ``"efo"`` is null and ``"omitted"`` says why; ``"ekf"`` is null
+        for a linear model (and for a nonlinear one without an EKF, with the reason
+        in ``"omitted"``).
     context : dict, optional
         The template context, stored as it is under ``"context"``.
 
@@ -156,9 +158,38 @@ def document(designs: Designs, derivation, controller=None, context: dict | None
             "spectral_radius": nums("efo.spectral_radius", np.max(np.abs(efo.poles))),
             "notes": list(_EFO_NOTES),
         },
+        "ekf": None if designs.ekf is None else _ekf(designs.ekf, nums),
         "control": None if controller is None else _control(controller, nums),
         "context": context if context is not None else {},
     }
+
+
+def _ekf(e, nums) -> dict:
+    """The extended Kalman filter: its discretisation, start and noise (its
+    instructions are the context's)."""
+    return {
+        "sample_time": nums("ekf.sample_time", e.sample_time),
+        "method": "rk4", "substeps": e.substeps,
+        "states": list(e.states), "state_units": list(e.state_units),
+        "x0": nums("ekf.x0", e.x0), "u0": nums("ekf.u0", e.u0), "y0": nums("ekf.y0", e.y0),
+        "P0": nums("ekf.P0", e.P0), "F0": nums("ekf.F0", e.F0), "H0": nums("ekf.H0", e.H0),
+        "Qd": nums("ekf.Qd", e.Qd), "Rd": nums("ekf.Rd", e.R),
+        "fastest_hz": nums("ekf.fastest_hz", e.fastest_hz),
+        "notes": list(_EKF_NOTES),
+    }
+
+
+#: What the ``"ekf"`` entry's matrices are.
+_EKF_NOTES = (
+    "absolute values (not deviations): x0, u0, y0 are the start (the operating point at rest, "
+    "its holding inputs, its signals)",
+    "x[k+1|k] = RK4 over substeps of the nonlinear dynamics, inputs held; F0 = d x[k+1]/d x at "
+    "the start (CasADi algorithmic differentiation), H0 = d y/d x there",
+    "P0 is the steady a-priori covariance of the filter linearised at the start; Qd is "
+    "constant (Van Loan at the start), Rd the measurement covariance, whitened in the update",
+    "the update processes one scalar measurement at a time in Joseph form; P is stored as its "
+    "upper triangle, row by row",
+)
 
 
 def _control(ctl, nums) -> dict:

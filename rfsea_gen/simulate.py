@@ -245,6 +245,10 @@ class SimulationResult:
     #: operating point (how far the run left the point the observers are
     #: linearised about); empty for a linear plant
     swing: dict = field(default_factory=dict)
+    #: the extended Kalman filter's estimate at each sample, and the RMS of its
+    #: error after the settling time (None without an EKF: a linear model)
+    ekf: np.ndarray | None = None
+    ekf_rms: float | None = None
 
 
 def _torque(plant: SampledPlant, case: Case, T: float, n_samples: int) -> np.ndarray:
@@ -363,14 +367,33 @@ def simulate(designs: Designs, plant: Model, case: Case, quantise: bool = True,
     measured = sampled.measure(states)
     if quantise:
         measured = quantised(measured, sensor_steps(designs))
-    swing = {}
+    swing, absolute = {}, None
     if sampled.kind == "nonlinear plant":
-        measured = measured - sampled.offset     # the observers read deviations
+        absolute = measured
+        measured = measured - sampled.offset     # the linear observers read deviations
         swing = {name: float(v) for name, v in
                  zip(designs.model.outputs, np.abs(measured).max(axis=0, initial=0.0))}
     how = "exact" if integrator == "exact" else "solve_ivp"
-    return replace(_result(designs, plant, case, T, torque, measured, label=label),
-                   integration=f"{sampled.kind}, {how}", swing=swing)
+    result = replace(_result(designs, plant, case, T, torque, measured, label=label),
+                     integration=f"{sampled.kind}, {how}", swing=swing)
+    return _with_ekf(result, designs, torque, measured, absolute)
+
+
+def _with_ekf(result: SimulationResult, designs: Designs, torque, measured,
+              absolute=None) -> SimulationResult:
+    """``result`` with the extended Kalman filter's estimate, when the observers have
+    one: it reads the absolute samples (``absolute``, or the deviations
+    ``measured`` about its start) and inputs (the torque on the holding inputs)."""
+    ekf = designs.ekf
+    if ekf is None:
+        return result
+    if absolute is None:
+        absolute = measured + ekf.y0
+    u = _known_inputs(designs, torque, measured) + ekf.u0
+    estimate = ekf.run(u, absolute)[:, 0]
+    keep = result.t >= result.case.settle
+    error = estimate[keep] - result.true_force[keep]
+    return replace(result, ekf=estimate, ekf_rms=float(np.sqrt(np.mean(error ** 2))))
 
 
 def simulate_batch(designs: Designs, plants, case: Case, quantise: bool = True,
