@@ -9,9 +9,11 @@ a replay shows what the firmware would have estimated from the same samples:
 
 * ``kf``: ``KalmanFilter``: per sample, ``update`` with the measured
   coordinates, then ``predict`` with the known inputs (what ``step`` does);
-* ``efo``: ``ExternalForceObserver.step`` with the measured coordinates.
+* ``efo``: ``ExternalForceObserver.step`` with the measured coordinates;
+* ``ekf``: ``ExtendedKalmanFilter`` (a nonlinear model's), ``update`` then
+  ``predict`` as the KF, on the log's values as they are (the EKF works in
+  absolute values).
 
-An extended Kalman filter is not replayed: the generated module has none.
 The KF's ``update`` and ``predict`` are called rather than ``step`` (which is
 the two in the generated Python module) so that every estimated input is read
 at ``x[k|k]``.
@@ -52,7 +54,8 @@ __all__ = ["ErrorFigures", "ObserverReplay", "Replay", "OBSERVERS", "observer_mo
            "replay", "error_figures", "lag", "estimates_csv", "figure"]
 
 #: The replayed observers: name -> class of the generated module.
-OBSERVERS = {"kf": "KalmanFilter", "efo": "ExternalForceObserver"}
+OBSERVERS = {"kf": "KalmanFilter", "efo": "ExternalForceObserver",
+             "ekf": "ExtendedKalmanFilter"}
 #: The status bits of the generated module, by name.
 STATUS_BITS = ("STATUS_MEASUREMENT", "STATUS_INPUT", "STATUS_RANGE", "STATUS_STATE")
 
@@ -140,7 +143,7 @@ def observer_module(actuator) -> types.ModuleType:
 
 
 def replay(actuator, log: Log, reference: str | None = None, progress=None) -> Replay:
-    """Run the generated KF and EFO over ``log`` (from :func:`rfsea_gen.logs.log_for`).
+    """Run the generated observers over ``log`` (from :func:`rfsea_gen.logs.log_for`).
 
     Parameters
     ----------
@@ -167,9 +170,11 @@ def replay(actuator, log: Log, reference: str | None = None, progress=None) -> R
                         "the estimates with")
     states = [list(module.STATES).index(e) for e in module.ESTIMATED]
     # the observers the module has (no EFO when the sensors do not allow its inverse)
-    present = [name for name in OBSERVERS if name in getattr(module, "OBSERVERS", OBSERVERS)]
+    present = [name for name in OBSERVERS if name in getattr(module, "OBSERVERS", ("kf", "efo"))]
     kf = module.KalmanFilter()
     efo = module.ExternalForceObserver() if "efo" in present else None
+    ekf = module.ExtendedKalmanFilter() if "ekf" in present else None
+    ekf_states = [list(module.EKF_STATES).index(e) for e in module.ESTIMATED] if ekf else []
     n, n_e = log.t.size, len(states)
     est = {name: np.empty((n, n_e)) for name in present}
     status = {name: np.zeros(n, dtype=int) for name in present}
@@ -186,6 +191,12 @@ def replay(actuator, log: Log, reference: str | None = None, progress=None) -> R
                 efo.step(*rows_y[k])
                 est["efo"][k] = efo.estimate
                 status["efo"][k] = efo.status
+            if ekf is not None:
+                ekf.status = 0
+                ekf.update(*rows_y[k])
+                est["ekf"][k] = [ekf.x[i] for i in ekf_states]
+                ekf.predict(*rows_u[k])
+                status["ekf"][k] = ekf.status
     _check_finite(log, est)
     first = module.ESTIMATED[0]
     observers = {}
