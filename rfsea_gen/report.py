@@ -27,6 +27,7 @@ import math
 import re
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
 import sympy as sp
 from sympy.printing.mathml import MathMLPresentationPrinter
 
@@ -222,6 +223,7 @@ def _observer_section(designs) -> Section:
              zip(kf.states or designs.model.states, kf.M)])
     s.text("KF error-dynamics poles |z|: "
            + ", ".join(f"{abs(p):.4f}" for p in sorted(kf.poles, key=abs, reverse=True)))
+    _ekf_text(s, designs)
     if efo is None:
         s.text(f"No EFO for these sensors: {designs.omitted['efo']}. Only the Kalman "
                "filter is generated.")
@@ -232,6 +234,25 @@ def _observer_section(designs) -> Section:
             [(f"s^{k}", *(f"{v:.6g}" for v in efo.operator[k][0])) for k in range(3)])
     s.text("EFO poles |z|: " + ", ".join(f"{abs(p):.4f}" for p in efo.poles))
     return s
+
+
+def _ekf_text(s: Section, designs) -> None:
+    """The extended Kalman filter of a nonlinear model, or why there is none."""
+    e = designs.ekf
+    if e is None:
+        if "ekf" in designs.omitted:
+            s.text(f"No extended Kalman filter: {designs.omitted['ekf']}.")
+        return
+    start = ", ".join(f"{name} = {v:.6g}" for name, v in zip(e.states, e.x0) if v) or "the origin"
+    s.text(f"Extended Kalman filter on the nonlinear model, in absolute values: RK4 with "
+           f"{e.substeps} sub-step(s) per sample (fastest mode at the start "
+           f"{e.fastest_hz:.4g} Hz), Jacobians by CasADi's algorithmic differentiation, the "
+           "same process and measurement noise as the Kalman filter, scalar updates in "
+           f"Joseph form. It starts at {start} at rest with the steady covariance of the "
+           "filter linearised there; its standard deviations:")
+    s.table(["state", "start", "standard deviation"],
+            [(name, f"{x:.6g}", f"{np.sqrt(p):.4g}")
+             for name, x, p in zip(e.states, e.x0, np.diag(e.P0))])
 
 
 def _estimate_columns(unit, suffix="", present=None):
@@ -255,15 +276,24 @@ def _simulation_section(act, figures) -> Section:
     cases = default_cases(designs, named)
     s = Section("6. Simulation of the paper's study" if named else "6. Simulation")
     s.text("; ".join(f"{c.name}: {c.describe(designs.model)}" for c in cases.values()) + ".")
-    results = {name: simulate(designs, designs.model, case) for name, case in cases.items()}
+    results = {name: simulate(designs, designs.model, case, derivation=act.derivation)
+               for name, case in cases.items()}
     figures["simulation"] = figure(results, f"observers and plant: {designs.model.name}")
     s.figure("simulation", "Estimates and errors (grey: settling time excluded from the RMS).")
-    present = [name for name, _ in next(iter(results.values())).rms.present()]
+    first = next(iter(results.values()))
+    present = [name for name, _ in first.rms.present()]
+    s.text(f"Plant: {first.integration}.")
     if designs.efo is None:
         s.text(f"No EFO estimate: {designs.omitted['efo']}.")
-    s.table(["case"] + _estimate_columns(act.topology.unit_text(act.model.estimated[0]), " RMS",
-                                         present),
-            [(c, *_estimate_cells(r.rms)) for c, r in results.items()])
+    unit = act.topology.unit_text(act.model.estimated[0])
+    ekf = first.ekf is not None
+    s.table(["case"] + _estimate_columns(unit, " RMS", present) + [f"EKF RMS [{unit}]"] * ekf,
+            [(c, *_estimate_cells(r.rms), *[f"{r.ekf_rms:.3f}"] * ekf)
+             for c, r in results.items()])
+    for c, r in results.items():
+        if r.swing:
+            s.text(f"{c}: largest swing from the operating point: " + ", ".join(
+                f"{name} {v:.3g} {act.topology.unit_text(name)}" for name, v in r.swing.items()))
     return s
 
 

@@ -2,7 +2,7 @@
 # Do not edit: change the topology file and run `rfsea-gen generate arm_sea.toml`.
 #
 # Rotary SEA lifting an arm against gravity, with Coulomb friction on the motor
-# Topology file arm_sea.toml, sha256 9f3e58baf7ce7d7f465e051ee8d7de56fe3184e55a4db2a00cc831c04400941c
+# Topology file arm_sea.toml, sha256 38185cffdc1795296d7b5971f29b4940443144a32014f52a9d75bf01c5d574f3
 #
 # Use, from the firmware's CMakeLists.txt:
 #   add_subdirectory(path/to/generated/arm_sea)

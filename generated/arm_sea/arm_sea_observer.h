@@ -2,13 +2,13 @@
  * Do not edit: change the topology file and run `rfsea-gen generate arm_sea.toml`.
  *
  * Rotary SEA lifting an arm against gravity, with Coulomb friction on the motor
- * Topology file arm_sea.toml, sha256 9f3e58baf7ce7d7f465e051ee8d7de56fe3184e55a4db2a00cc831c04400941c
+ * Topology file arm_sea.toml, sha256 38185cffdc1795296d7b5971f29b4940443144a32014f52a9d75bf01c5d574f3
  * Model: nonlinear, linearised about the operating point theta_m = 0 rad, theta_l = 0 rad (held by tau_m = 0 N*m); states, inputs and measurements are deviations from that point; sample time 0.001 s (1000.0 Hz).
  *
  * Observers of the external force:
  *   - a steady-state Kalman filter in filtered (current-estimate) form, on the
  *     augmented model discretised with a zero-order hold on the inputs
- *     (spectral radius of the error dynamics 0.791973051932954);
+ *     (spectral radius of the error dynamics 0.8312208677489643);
  *   - a model-inverse external force observer (EFO) with a critically damped
  *     Q filter of order 2 at 20.0 Hz, discretised by Tustin.
  *   - an extended Kalman filter (EKF) on the nonlinear model itself, in
@@ -172,11 +172,11 @@ ARM_SEA_INLINE void arm_sea_kf_init_from(arm_sea_kf_t *kf, arm_sea_real theta_m,
         kf->status |= (ARM_SEA_FINITE(theta_m) && ARM_SEA_FINITE(theta_l)) ? ARM_SEA_STATUS_RANGE : ARM_SEA_STATUS_MEASUREMENT;  /* init cleared it */
         return;
     }
-    kf->x[0] = ARM_SEA_LIT(0.9927816955843445, 9.927817e-01) * theta_m + ARM_SEA_LIT(0.36091522078278476, 3.609152e-01) * theta_l;
-    kf->x[1] = -ARM_SEA_LIT(5.798010938477469e-07, 5.798011e-07) * theta_m + ARM_SEA_LIT(1.0000289900546924, 1.000029) * theta_l;
-    kf->x[2] = -ARM_SEA_LIT(5.900251368178656, 5.9002514) * theta_m + ARM_SEA_LIT(295.0125684089282, 2.9501257e+02) * theta_l;
-    kf->x[3] = -ARM_SEA_LIT(0.0014505243719125822, 1.4505243e-03) * theta_m + ARM_SEA_LIT(0.07252621859568285, 7.252622e-02) * theta_l;
-    kf->x[4] = -ARM_SEA_LIT(6.042236495947642, 6.0422363) * theta_m + ARM_SEA_LIT(307.99782479737814, 3.0799783e+02) * theta_l;
+    kf->x[0] = ARM_SEA_LIT(0.9927817527047739, 9.9278176e-01) * theta_m + ARM_SEA_LIT(0.3609123647613018, 3.6091235e-01) * theta_l;
+    kf->x[1] = ARM_SEA_LIT(2.7973882614357697e-08, 2.7973883e-08) * theta_m + ARM_SEA_LIT(0.9999986013058693, 9.999986e-01) * theta_l;
+    kf->x[2] = -ARM_SEA_LIT(5.9001524773115, 5.9001527) * theta_m + ARM_SEA_LIT(295.0076238655809, 2.9500763e+02) * theta_l;
+    kf->x[3] = -ARM_SEA_LIT(0.0010974871113187442, 1.0974872e-03) * theta_m + ARM_SEA_LIT(0.0548743555657827, 5.4874357e-02) * theta_l;
+    kf->x[4] = -ARM_SEA_LIT(6.026219860652567, 6.02622) * theta_m + ARM_SEA_LIT(307.1969930326297, 3.07197e+02) * theta_l;
 }
 
 /* Correct with the samples y[k]; returns the estimate of tau_ext at k. */
@@ -189,11 +189,11 @@ ARM_SEA_INLINE arm_sea_real arm_sea_kf_update(arm_sea_kf_t *kf, arm_sea_real the
     {
         const arm_sea_real e0_ = theta_m - (kf->x[0]);
         const arm_sea_real e1_ = theta_l - (kf->x[1]);
-        kf->x[0] += ARM_SEA_LIT(0.6613476975096388, 6.613477e-01) * e0_ + ARM_SEA_LIT(0.03234823401436817, 3.2348234e-02) * e1_;
-        kf->x[1] += ARM_SEA_LIT(0.0001263602891186256, 1.2636029e-04) * e0_ + ARM_SEA_LIT(0.6064683091613963, 6.064683e-01) * e1_;
-        kf->x[2] += ARM_SEA_LIT(330.89998992946636, 3.309e+02) * e0_ + ARM_SEA_LIT(84.33183600887673, 8.433183e+01) * e1_;
-        kf->x[3] += ARM_SEA_LIT(0.026175475551752207, 2.6175475e-02) * e0_ + ARM_SEA_LIT(277.7318922100445, 2.777319e+02) * e1_;
-        kf->x[4] += -ARM_SEA_LIT(1.0299013377390753, 1.0299014) * e0_ + ARM_SEA_LIT(12821.882284761086, 1.2821882e+04) * e1_;
+        kf->x[0] += ARM_SEA_LIT(0.6613471515632716, 6.6134715e-01) * e0_ + ARM_SEA_LIT(0.03422216127944837, 3.422216e-02) * e1_;
+        kf->x[1] += ARM_SEA_LIT(0.00013368031749784513, 1.3368031e-04) * e0_ + ARM_SEA_LIT(0.5224672230343164, 5.224672e-01) * e1_;
+        kf->x[2] += ARM_SEA_LIT(330.9002150301321, 3.309002e+02) * e0_ + ARM_SEA_LIT(76.47235971088165, 7.647236e+01) * e1_;
+        kf->x[3] += ARM_SEA_LIT(0.03823452765401932, 3.823453e-02) * e0_ + ARM_SEA_LIT(190.89767666692603, 1.9089767e+02) * e1_;
+        kf->x[4] += ARM_SEA_LIT(0.027368560089161675, 2.736856e-02) * e0_ + ARM_SEA_LIT(7062.0527568965035, 7.0620527e+03) * e1_;
     }
     return kf->x[4];
 }
@@ -211,7 +211,7 @@ ARM_SEA_INLINE void arm_sea_kf_predict(arm_sea_kf_t *kf, arm_sea_real tau_m)
         const arm_sea_real x2_ = (ARM_SEA_LIT(0.08969808389799179, 8.969808e-02) * kf->x[3] + ARM_SEA_LIT(0.00015359073724349466, 1.5359074e-04) * kf->x[4]) + ((ARM_SEA_LIT(28.32355222451275, 2.8323553e+01) * tau_m - ARM_SEA_LIT(3.39790472251807, 3.3979046) * kf->x[0]) + (ARM_SEA_LIT(169.89433209082407, 1.6989433e+02) * kf->x[1] + ARM_SEA_LIT(0.7146871223699531, 7.146871e-01) * kf->x[2]));
         const arm_sea_real x3_ = (ARM_SEA_LIT(0.9989857752568692, 9.9898577e-01) * kf->x[3] + ARM_SEA_LIT(0.004998101020506858, 4.998101e-03) * kf->x[4]) + ((ARM_SEA_LIT(0.00015359073724349466, 1.5359074e-04) * tau_m + ARM_SEA_LIT(0.029970175234571926, 2.9970175e-02) * kf->x[0]) + (-ARM_SEA_LIT(1.5279275843353, 1.5279276) * kf->x[1] + ARM_SEA_LIT(1.3454712584698771e-05, 1.3454713e-05) * kf->x[2]));
         const arm_sea_real x4_ = kf->x[4];
-        if (!(x0_ * x0_ <= ARM_SEA_LIT(89868634730964.44, 8.986863e+13) && x1_ * x1_ <= ARM_SEA_LIT(949918143059.0853, 9.499182e+11) && x2_ * x2_ <= ARM_SEA_LIT(1.184806223162681e+19, 1.1848062e+19) && x3_ * x3_ <= ARM_SEA_LIT(2.2960795702320368e+17, 2.2960796e+17) && x4_ * x4_ <= ARM_SEA_LIT(3.7870109179572755e+20, 3.7870108e+20))) {
+        if (!(x0_ * x0_ <= ARM_SEA_LIT(90109789272535.23, 9.010979e+13) && x1_ * x1_ <= ARM_SEA_LIT(848136969935.4706, 8.4813696e+11) && x2_ * x2_ <= ARM_SEA_LIT(1.1882645204260594e+19, 1.1882645e+19) && x3_ * x3_ <= ARM_SEA_LIT(1.3137127267013253e+17, 1.3137127e+17) && x4_ * x4_ <= ARM_SEA_LIT(1.547201336464528e+20, 1.5472013e+20))) {
             /* restart at rest at the filtered samples C x[k|k] (the call reads them first) */
             const uint_least8_t status_ = kf->status | ARM_SEA_STATUS_STATE;
             arm_sea_kf_init_from(kf, kf->x[0], kf->x[1]);
@@ -251,7 +251,7 @@ ARM_SEA_COLD_ arm_sea_real arm_sea_kf_step_fault_(arm_sea_kf_t *kf, arm_sea_real
     estimate_ = arm_sea_kf_update(kf, theta_m, theta_l);
     arm_sea_kf_predict(kf, tau_m);
     /* only a corrupted state gives an estimate out of its bound: the one at rest instead */
-    if (!(estimate_ * estimate_ <= ARM_SEA_LIT(3.7870109179572755e+20, 3.7870108e+20))) {
+    if (!(estimate_ * estimate_ <= ARM_SEA_LIT(1.547201336464528e+20, 1.5472013e+20))) {
         return kf->x[4];
     }
     return estimate_;
@@ -265,15 +265,15 @@ ARM_SEA_INLINE arm_sea_real arm_sea_kf_step(arm_sea_kf_t *kf, arm_sea_real tau_m
     {
         const arm_sea_real e0_ = theta_m - (kf->x[0]);
         const arm_sea_real e1_ = theta_l - (kf->x[1]);
-        const arm_sea_real x0_ = ((ARM_SEA_LIT(0.01495295008613893, 1.495295e-02) * tau_m + ARM_SEA_LIT(0.9982058801373258, 9.982059e-01) * kf->x[0]) + (ARM_SEA_LIT(0.08970576343485398, 8.9705765e-02) * kf->x[1] + ARM_SEA_LIT(0.0008497065667353829, 8.497066e-04) * kf->x[2])) + ((ARM_SEA_LIT(3.071814744869894e-05, 3.0718147e-05) * kf->x[3] + ARM_SEA_LIT(3.9024610409229663e-08, 3.902461e-08) * kf->x[4]) + (ARM_SEA_LIT(0.9413411539619649, 9.4134116e-01) * e0_ + ARM_SEA_LIT(0.16738299309615276, 1.67383e-01) * e1_));
-        const arm_sea_real x1_ = ((ARM_SEA_LIT(3.902461040922965e-08, 3.902461e-08) * tau_m + ARM_SEA_LIT(1.4992155864506146e-05, 1.4992156e-05) * kf->x[0]) + (ARM_SEA_LIT(0.9992356803078944, 9.992357e-01) * kf->x[1] + ARM_SEA_LIT(4.60772211730484e-09, 4.607722e-09) * kf->x[2])) + ((ARM_SEA_LIT(0.0009996202041013715, 9.996202e-04) * kf->x[3] + ARM_SEA_LIT(2.4994731362925426e-06, 2.499473e-06) * kf->x[4]) + (ARM_SEA_LIT(0.00016129475591204523, 1.6129475e-04) * e0_ + ARM_SEA_LIT(0.9156800081414288, 9.1568e-01) * e1_));
-        const arm_sea_real x2_ = ((ARM_SEA_LIT(28.32355222451275, 2.8323553e+01) * tau_m - ARM_SEA_LIT(3.39790472251807, 3.3979046) * kf->x[0]) + (ARM_SEA_LIT(169.89433209082407, 1.6989433e+02) * kf->x[1] + ARM_SEA_LIT(0.7146871223699531, 7.146871e-01) * kf->x[2])) + ((ARM_SEA_LIT(0.08969808389799179, 8.969808e-02) * kf->x[3] + ARM_SEA_LIT(0.00015359073724349466, 1.5359074e-04) * kf->x[4]) + (ARM_SEA_LIT(234.2664227339613, 2.3426642e+02) * e0_ + ARM_SEA_LIT(190.07783022503352, 1.9007784e+02) * e1_));
-        const arm_sea_real x3_ = ((ARM_SEA_LIT(0.00015359073724349466, 1.5359074e-04) * tau_m + ARM_SEA_LIT(0.029970175234571926, 2.9970175e-02) * kf->x[0]) + (-ARM_SEA_LIT(1.5279275843353, 1.5279276) * kf->x[1] + ARM_SEA_LIT(1.3454712584698771e-05, 1.3454713e-05) * kf->x[2])) + ((ARM_SEA_LIT(0.9989857752568692, 9.9898577e-01) * kf->x[3] + ARM_SEA_LIT(0.004998101020506858, 4.998101e-03) * kf->x[4]) + (ARM_SEA_LIT(0.04508117808242565, 4.508118e-02) * e0_ + ARM_SEA_LIT(340.610737069556, 3.4061075e+02) * e1_));
-        const arm_sea_real x4_ = ARM_SEA_LIT(12821.882284761086, 1.2821882e+04) * e1_ + (kf->x[4] - ARM_SEA_LIT(1.0299013377390753, 1.0299014) * e0_);
+        const arm_sea_real x0_ = ((ARM_SEA_LIT(0.01495295008613893, 1.495295e-02) * tau_m + ARM_SEA_LIT(0.9982058801373258, 9.982059e-01) * kf->x[0]) + (ARM_SEA_LIT(0.08970576343485398, 8.9705765e-02) * kf->x[1] + ARM_SEA_LIT(0.0008497065667353829, 8.497066e-04) * kf->x[2])) + ((ARM_SEA_LIT(3.071814744869894e-05, 3.0718147e-05) * kf->x[3] + ARM_SEA_LIT(3.9024610409229663e-08, 3.902461e-08) * kf->x[4]) + (ARM_SEA_LIT(0.9413418686046252, 9.413419e-01) * e0_ + ARM_SEA_LIT(0.1521477667892172, 1.5214777e-01) * e1_));
+        const arm_sea_real x1_ = ((ARM_SEA_LIT(3.902461040922965e-08, 3.902461e-08) * tau_m + ARM_SEA_LIT(1.4992155864506146e-05, 1.4992156e-05) * kf->x[0]) + (ARM_SEA_LIT(0.9992356803078944, 9.992357e-01) * kf->x[1] + ARM_SEA_LIT(4.60772211730484e-09, 4.607722e-09) * kf->x[2])) + ((ARM_SEA_LIT(0.0009996202041013715, 9.996202e-04) * kf->x[3] + ARM_SEA_LIT(2.4994731362925426e-06, 2.499473e-06) * kf->x[4]) + (ARM_SEA_LIT(0.00018330627213288583, 1.8330627e-04) * e0_ + ARM_SEA_LIT(0.7305453421398445, 7.3054534e-01) * e1_));
+        const arm_sea_real x2_ = ((ARM_SEA_LIT(28.32355222451275, 2.8323553e+01) * tau_m - ARM_SEA_LIT(3.39790472251807, 3.3979046) * kf->x[0]) + (ARM_SEA_LIT(169.89433209082407, 1.6989433e+02) * kf->x[1] + ARM_SEA_LIT(0.7146871223699531, 7.146871e-01) * kf->x[2])) + ((ARM_SEA_LIT(0.08969808389799179, 8.969808e-02) * kf->x[3] + ARM_SEA_LIT(0.00015359073724349466, 1.5359074e-04) * kf->x[4]) + (ARM_SEA_LIT(234.2690731576447, 2.3426907e+02) * e0_ + ARM_SEA_LIT(161.50956866293234, 1.6150957e+02) * e1_));
+        const arm_sea_real x3_ = ((ARM_SEA_LIT(0.00015359073724349466, 1.5359074e-04) * tau_m + ARM_SEA_LIT(0.029970175234571926, 2.9970175e-02) * kf->x[0]) + (-ARM_SEA_LIT(1.5279275843353, 1.5279276) * kf->x[1] + ARM_SEA_LIT(1.3454712584698771e-05, 1.3454713e-05) * kf->x[2])) + ((ARM_SEA_LIT(0.9989857752568692, 9.9898577e-01) * kf->x[3] + ARM_SEA_LIT(0.004998101020506858, 4.998101e-03) * kf->x[4]) + (ARM_SEA_LIT(0.062401143544236176, 6.2401142e-02) * e0_ + ARM_SEA_LIT(225.20467908676778, 2.2520468e+02) * e1_));
+        const arm_sea_real x4_ = ARM_SEA_LIT(7062.0527568965035, 7.0620527e+03) * e1_ + (kf->x[4] + ARM_SEA_LIT(0.027368560089161675, 2.736856e-02) * e0_);
         /* one test on the fast path, after the step: every sample within its limit
          * and every new state within its bound (a non-finite input leaves NaN
          * in the new state); the slow path tests each on its own */
-        const arm_sea_real test_ = theta_m * ARM_SEA_LIT(2.1828594099098418e+302, 4.1318984e+32) + theta_l * ARM_SEA_LIT(3.492575055855747e+303, 6.6110374e+33) + x0_ * ARM_SEA_LIT(1.8963193993809462e+301, 3.5895116e+31) + x1_ * ARM_SEA_LIT(1.844473706496476e+302, 3.4913735e+32) + x2_ * ARM_SEA_LIT(5.222661717410812e+298, 9.88589e+28) + x3_ * ARM_SEA_LIT(3.7516480775186e+299, 7.101432e+29) + x4_ * ARM_SEA_LIT(9.237772898026043e+297, 1.7486027e+28);
+        const arm_sea_real test_ = theta_m * ARM_SEA_LIT(2.1828594099098418e+302, 4.1318984e+32) + theta_l * ARM_SEA_LIT(3.492575055855747e+303, 6.6110374e+33) + x0_ * ARM_SEA_LIT(1.8937802057301587e+301, 3.5847051e+31) + x1_ * ARM_SEA_LIT(1.9520123576993284e+302, 3.694932e+32) + x2_ * ARM_SEA_LIT(5.215056223420939e+298, 9.871493e+28) + x3_ * ARM_SEA_LIT(4.9598136137274005e+299, 9.388349e+29) + x4_ * ARM_SEA_LIT(1.4452472243731956e+298, 2.7356844e+28);
         estimate_ = x4_;  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
         if (!(ARM_SEA_FINITE(test_))) {
             return arm_sea_kf_step_fault_(kf, tau_m, theta_m, theta_l);
@@ -320,11 +320,11 @@ static const arm_sea_kf_gains_t arm_sea_kf_default_gains = {
         {ARM_SEA_LIT(0.0, 0.0), ARM_SEA_LIT(0.0, 0.0), ARM_SEA_LIT(0.0, 0.0), ARM_SEA_LIT(0.0, 0.0), ARM_SEA_LIT(1.0, 1.0)}
     },
     {  /* AM: fused step's innovation gain, Ad M */
-        {ARM_SEA_LIT(0.9413411539619649, 9.4134116e-01), ARM_SEA_LIT(0.16738299309615276, 1.67383e-01)},
-        {ARM_SEA_LIT(0.00016129475591204523, 1.6129475e-04), ARM_SEA_LIT(0.9156800081414288, 9.1568e-01)},
-        {ARM_SEA_LIT(234.2664227339613, 2.3426642e+02), ARM_SEA_LIT(190.07783022503352, 1.9007784e+02)},
-        {ARM_SEA_LIT(0.04508117808242565, 4.508118e-02), ARM_SEA_LIT(340.610737069556, 3.4061075e+02)},
-        {ARM_SEA_LIT(-1.0299013377390753, -1.0299014), ARM_SEA_LIT(12821.882284761086, 1.2821882e+04)}
+        {ARM_SEA_LIT(0.9413418686046252, 9.413419e-01), ARM_SEA_LIT(0.1521477667892172, 1.5214777e-01)},
+        {ARM_SEA_LIT(0.00018330627213288583, 1.8330627e-04), ARM_SEA_LIT(0.7305453421398445, 7.3054534e-01)},
+        {ARM_SEA_LIT(234.2690731576447, 2.3426907e+02), ARM_SEA_LIT(161.50956866293234, 1.6150957e+02)},
+        {ARM_SEA_LIT(0.062401143544236176, 6.2401142e-02), ARM_SEA_LIT(225.20467908676778, 2.2520468e+02)},
+        {ARM_SEA_LIT(0.027368560089161675, 2.736856e-02), ARM_SEA_LIT(7062.0527568965035, 7.0620527e+03)}
     },
     {  /* Bd: input matrix (zero-order hold) */
         {ARM_SEA_LIT(0.01495295008613893, 1.495295e-02)},
@@ -338,21 +338,21 @@ static const arm_sea_kf_gains_t arm_sea_kf_default_gains = {
         {ARM_SEA_LIT(0.0, 0.0), ARM_SEA_LIT(1.0, 1.0), ARM_SEA_LIT(0.0, 0.0), ARM_SEA_LIT(0.0, 0.0), ARM_SEA_LIT(0.0, 0.0)}
     },
     {  /* M: update gain: x[k|k] = x[k|k-1] + M e */
-        {ARM_SEA_LIT(0.6613476975096388, 6.613477e-01), ARM_SEA_LIT(0.03234823401436817, 3.2348234e-02)},
-        {ARM_SEA_LIT(0.0001263602891186256, 1.2636029e-04), ARM_SEA_LIT(0.6064683091613963, 6.064683e-01)},
-        {ARM_SEA_LIT(330.89998992946636, 3.309e+02), ARM_SEA_LIT(84.33183600887673, 8.433183e+01)},
-        {ARM_SEA_LIT(0.026175475551752207, 2.6175475e-02), ARM_SEA_LIT(277.7318922100445, 2.777319e+02)},
-        {ARM_SEA_LIT(-1.0299013377390753, -1.0299014), ARM_SEA_LIT(12821.882284761086, 1.2821882e+04)}
+        {ARM_SEA_LIT(0.6613471515632716, 6.6134715e-01), ARM_SEA_LIT(0.03422216127944837, 3.422216e-02)},
+        {ARM_SEA_LIT(0.00013368031749784513, 1.3368031e-04), ARM_SEA_LIT(0.5224672230343164, 5.224672e-01)},
+        {ARM_SEA_LIT(330.9002150301321, 3.309002e+02), ARM_SEA_LIT(76.47235971088165, 7.647236e+01)},
+        {ARM_SEA_LIT(0.03823452765401932, 3.823453e-02), ARM_SEA_LIT(190.89767666692603, 1.9089767e+02)},
+        {ARM_SEA_LIT(0.027368560089161675, 2.736856e-02), ARM_SEA_LIT(7062.0527568965035, 7.0620527e+03)}
     },
     {  /* rest: init_from: x[k|k-1] = rest y */
-        {ARM_SEA_LIT(0.9927816955843445, 9.927817e-01), ARM_SEA_LIT(0.36091522078278476, 3.609152e-01)},
-        {ARM_SEA_LIT(-5.798010938477469e-07, -5.798011e-07), ARM_SEA_LIT(1.0000289900546924, 1.000029)},
-        {ARM_SEA_LIT(-5.900251368178656, -5.9002514), ARM_SEA_LIT(295.0125684089282, 2.9501257e+02)},
-        {ARM_SEA_LIT(-0.0014505243719125822, -1.4505243e-03), ARM_SEA_LIT(0.07252621859568285, 7.252622e-02)},
-        {ARM_SEA_LIT(-6.042236495947642, -6.0422363), ARM_SEA_LIT(307.99782479737814, 3.0799783e+02)}
+        {ARM_SEA_LIT(0.9927817527047739, 9.9278176e-01), ARM_SEA_LIT(0.3609123647613018, 3.6091235e-01)},
+        {ARM_SEA_LIT(2.7973882614357697e-08, 2.7973883e-08), ARM_SEA_LIT(0.9999986013058693, 9.999986e-01)},
+        {ARM_SEA_LIT(-5.9001524773115, -5.9001527), ARM_SEA_LIT(295.0076238655809, 2.9500763e+02)},
+        {ARM_SEA_LIT(-0.0010974871113187442, -1.0974872e-03), ARM_SEA_LIT(0.0548743555657827, 5.4874357e-02)},
+        {ARM_SEA_LIT(-6.026219860652567, -6.02622), ARM_SEA_LIT(307.1969930326297, 3.07197e+02)}
     },
     {ARM_SEA_LIT(823549.6645826427, 8.235497e+05), ARM_SEA_LIT(51471.85403641517, 5.1471855e+04)},  /* limit: sensor limits: a sample beyond is a fault */
-    {ARM_SEA_LIT(89868634730964.44, 8.986863e+13), ARM_SEA_LIT(949918143059.0853, 9.499182e+11), ARM_SEA_LIT(1.184806223162681e+19, 1.1848062e+19), ARM_SEA_LIT(2.2960795702320368e+17, 2.2960796e+17), ARM_SEA_LIT(3.7870109179572755e+20, 3.7870108e+20)}  /* bound_square: squared state bounds: a state beyond is a fault */
+    {ARM_SEA_LIT(90109789272535.23, 9.010979e+13), ARM_SEA_LIT(848136969935.4706, 8.4813696e+11), ARM_SEA_LIT(1.1882645204260594e+19, 1.1882645e+19), ARM_SEA_LIT(1.3137127267013253e+17, 1.3137127e+17), ARM_SEA_LIT(1.547201336464528e+20, 1.5472013e+20)}  /* bound_square: squared state bounds: a state beyond is a fault */
 };
 
 ARM_SEA_INLINE void arm_sea_kfg_init(arm_sea_kf_t *kf)
@@ -618,21 +618,21 @@ ARM_SEA_INLINE void arm_sea_ekf_init(arm_sea_ekf_t *ekf)
     ekf->x[2] = ARM_SEA_LIT(0.0, 0.0);
     ekf->x[3] = ARM_SEA_LIT(0.0, 0.0);
     ekf->x[4] = ARM_SEA_LIT(0.0, 0.0);
-    ekf->P[0] = ARM_SEA_LIT(2.393340336030365e-08, 2.3933403e-08);
-    ekf->P[1] = ARM_SEA_LIT(1.1620499091276648e-11, 1.1620499e-11);
-    ekf->P[2] = ARM_SEA_LIT(1.1976582293161844e-05, 1.1976582e-05);
-    ekf->P[3] = ARM_SEA_LIT(4.175193041060173e-09, 4.175193e-09);
-    ekf->P[4] = ARM_SEA_LIT(1.1177686314893703e-07, 1.1177686e-07);
-    ekf->P[5] = ARM_SEA_LIT(7.378175742144805e-11, 7.378176e-11);
-    ekf->P[6] = ARM_SEA_LIT(1.4102666330656463e-08, 1.4102667e-08);
-    ekf->P[7] = ARM_SEA_LIT(3.3787955297195e-08, 3.3787956e-08);
-    ekf->P[8] = ARM_SEA_LIT(1.5598423431496223e-06, 1.5598423e-06);
-    ekf->P[9] = ARM_SEA_LIT(0.012378472300808158, 1.2378472e-02);
-    ekf->P[10] = ARM_SEA_LIT(5.668676074805101e-06, 5.6686763e-06);
-    ekf->P[11] = ARM_SEA_LIT(0.00021954052049778593, 2.1954052e-04);
-    ekf->P[12] = ARM_SEA_LIT(2.0364545133701333e-05, 2.0364545e-05);
-    ekf->P[13] = ARM_SEA_LIT(0.0011708237957032237, 1.1708238e-03);
-    ekf->P[14] = ARM_SEA_LIT(0.09701267417929166, 9.701268e-02);
+    ekf->P[0] = ARM_SEA_LIT(2.3933258823532785e-08, 2.3933259e-08);
+    ekf->P[1] = ARM_SEA_LIT(1.0131042869676115e-11, 1.0131043e-11);
+    ekf->P[2] = ARM_SEA_LIT(1.1976337421039225e-05, 1.1976337e-05);
+    ekf->P[3] = ARM_SEA_LIT(3.3180132972773412e-09, 3.3180132e-09);
+    ekf->P[4] = ARM_SEA_LIT(7.255059710113873e-08, 7.25506e-08);
+    ekf->P[5] = ARM_SEA_LIT(5.238150997094096e-11, 5.238151e-11);
+    ekf->P[6] = ARM_SEA_LIT(1.1018214446777115e-08, 1.1018215e-08);
+    ekf->P[7] = ARM_SEA_LIT(1.9138908835296813e-08, 1.913891e-08);
+    ekf->P[8] = ARM_SEA_LIT(7.080091510912855e-07, 7.0800917e-07);
+    ekf->P[9] = ARM_SEA_LIT(0.0123780042406635, 1.2378004e-02);
+    ekf->P[10] = ARM_SEA_LIT(3.6929824102230466e-06, 3.6929823e-06);
+    ekf->P[11] = ARM_SEA_LIT(0.00011521515327685909, 1.1521515e-04);
+    ekf->P[12] = ARM_SEA_LIT(9.437693143068856e-06, 9.437693e-06);
+    ekf->P[13] = ARM_SEA_LIT(0.00043953492288749353, 4.3953492e-04);
+    ekf->P[14] = ARM_SEA_LIT(0.029706880502433353, 2.970688e-02);
     ekf->status = 0u;
 }
 
@@ -1100,6 +1100,7 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         arm_sea_real w66_;
         arm_sea_real w67_;
         arm_sea_real w68_;
+        arm_sea_real w69_;
         arm_sea_real xn_[5];
         arm_sea_real Pn_[15];
         w0_ = ekf->x[0];
@@ -1445,7 +1446,7 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w19_ = w19_ + w9_;
         w25_ = w25_ * w19_;
         w41_ = w41_ + w25_;
-        w25_ = ARM_SEA_LIT(2.9032783508047403e-09, 2.9032783e-09);
+        w25_ = ARM_SEA_LIT(2.9032783482334166e-09, 2.9032783e-09);
         w41_ = w41_ + w25_;
         Pn_[0] = w41_;
         w41_ = ARM_SEA_LIT(0.05999625, 5.999625e-02);
@@ -1519,68 +1520,68 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w63_ = ARM_SEA_LIT(7.357500000000001e-06, 7.3575e-06);
         w63_ = w63_ * w32_;
         w62_ = w62_ - w63_;
-        w25_ = w25_ * w62_;
-        w61_ = w61_ + w25_;
+        w63_ = w25_ * w62_;
+        w61_ = w61_ + w63_;
         w61_ = w1_ * w61_;
-        w25_ = w19_ * w61_;
-        w2_ = w2_ + w25_;
-        w25_ = ARM_SEA_LIT(9.3425655500244e-15, 9.342566e-15);
-        w2_ = w2_ + w25_;
+        w63_ = w19_ * w61_;
+        w2_ = w2_ + w63_;
+        w63_ = ARM_SEA_LIT(9.131842715105761e-15, 9.131843e-15);
+        w2_ = w2_ + w63_;
         Pn_[1] = w2_;
         w2_ = ARM_SEA_LIT(-4000.0000000000005, -4.0e+03);
-        w25_ = ARM_SEA_LIT(66666.66666666667, 6.6666664e+04);
-        w63_ = w25_ * w21_;
-        w2_ = w2_ + w63_;
-        w63_ = w25_ * w30_;
-        w2_ = w2_ + w63_;
-        w63_ = ARM_SEA_LIT(33333.333333333336, 3.3333332e+04);
-        w32_ = ARM_SEA_LIT(8.998875000000002e-05, 8.998875e-05);
-        w64_ = ARM_SEA_LIT(0.0003333333333333334, 3.3333333e-04);
-        w65_ = w64_ * w30_;
+        w63_ = ARM_SEA_LIT(66666.66666666667, 6.6666664e+04);
+        w32_ = w63_ * w21_;
+        w2_ = w2_ + w32_;
+        w32_ = w63_ * w30_;
+        w2_ = w2_ + w32_;
+        w32_ = ARM_SEA_LIT(33333.333333333336, 3.3333332e+04);
+        w64_ = ARM_SEA_LIT(8.998875000000002e-05, 8.998875e-05);
+        w65_ = ARM_SEA_LIT(0.0003333333333333334, 3.3333333e-04);
+        w66_ = w65_ * w30_;
         w33_ = w33_ * w33_;
         w33_ = w26_ - w33_;
         w30_ = w15_ * w30_;
         w30_ = w33_ * w30_;
         w30_ = w7_ * w30_;
-        w65_ = w65_ + w30_;
-        w32_ = w32_ - w65_;
-        w65_ = ARM_SEA_LIT(0.12000000000000001, 1.2e-01);
+        w66_ = w66_ + w30_;
+        w64_ = w64_ - w66_;
+        w66_ = ARM_SEA_LIT(0.12000000000000001, 1.2e-01);
         w30_ = ARM_SEA_LIT(0.01666666666666667, 1.6666668e-02);
         w30_ = w30_ * w21_;
         w30_ = w26_ + w30_;
-        w65_ = w65_ * w30_;
-        w32_ = w32_ - w65_;
-        w32_ = w63_ * w32_;
-        w2_ = w2_ + w32_;
+        w66_ = w66_ * w30_;
+        w64_ = w64_ - w66_;
+        w64_ = w32_ * w64_;
+        w2_ = w2_ + w64_;
         w2_ = w1_ * w2_;
-        w32_ = w34_ * w2_;
-        w65_ = ARM_SEA_LIT(200000.0, 2.0e+05);
-        w21_ = w25_ * w6_;
-        w65_ = w65_ + w21_;
-        w21_ = w25_ * w14_;
-        w65_ = w65_ + w21_;
+        w64_ = w34_ * w2_;
+        w66_ = ARM_SEA_LIT(200000.0, 2.0e+05);
+        w21_ = w63_ * w6_;
+        w66_ = w66_ + w21_;
+        w21_ = w63_ * w14_;
+        w66_ = w66_ + w21_;
         w21_ = ARM_SEA_LIT(2.5e-06, 2.5e-06);
-        w66_ = w21_ * w22_;
-        w66_ = w26_ + w66_;
-        w67_ = w4_ * w66_;
-        w68_ = w64_ * w14_;
+        w67_ = w21_ * w22_;
+        w67_ = w26_ + w67_;
+        w68_ = w4_ * w67_;
+        w69_ = w65_ * w14_;
         w14_ = w15_ * w14_;
         w14_ = w33_ * w14_;
         w14_ = w7_ * w14_;
-        w68_ = w68_ + w14_;
-        w67_ = w67_ - w68_;
-        w68_ = ARM_SEA_LIT(0.0020000000000000005, 2.0e-03);
-        w68_ = w68_ * w6_;
-        w67_ = w67_ - w68_;
-        w67_ = w63_ * w67_;
-        w65_ = w65_ + w67_;
-        w65_ = w1_ * w65_;
-        w67_ = w42_ * w65_;
-        w32_ = w32_ + w67_;
-        w8_ = w63_ * w8_;
-        w17_ = w25_ * w17_;
+        w69_ = w69_ + w14_;
+        w68_ = w68_ - w69_;
+        w69_ = ARM_SEA_LIT(0.0020000000000000005, 2.0e-03);
+        w69_ = w69_ * w6_;
+        w68_ = w68_ - w69_;
+        w68_ = w32_ * w68_;
+        w66_ = w66_ + w68_;
+        w66_ = w1_ * w66_;
+        w68_ = w42_ * w66_;
+        w64_ = w64_ + w68_;
+        w8_ = w32_ * w8_;
+        w17_ = w63_ * w17_;
         w8_ = w8_ + w17_;
-        w18_ = w63_ * w18_;
+        w18_ = w32_ * w18_;
         w18_ = -w18_;
         w18_ = w18_ + w18_;
         w8_ = w8_ + w18_;
@@ -1594,47 +1595,47 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w5_ = ARM_SEA_LIT(0.00012, 1.2e-04);
         w5_ = w5_ * w16_;
         w18_ = w18_ - w5_;
-        w18_ = w63_ * w18_;
+        w18_ = w32_ * w18_;
         w8_ = w8_ + w18_;
         w8_ = w1_ * w8_;
         w8_ = w26_ + w8_;
         w18_ = w47_ * w8_;
-        w32_ = w32_ + w18_;
+        w64_ = w64_ + w18_;
         w18_ = ARM_SEA_LIT(200.00000000000003, 2.0e+02);
-        w25_ = w25_ * w38_;
-        w18_ = w18_ + w25_;
-        w25_ = ARM_SEA_LIT(0.006, 6.0e-03);
-        w5_ = w25_ * w24_;
-        w64_ = w64_ * w38_;
+        w63_ = w63_ * w38_;
+        w18_ = w18_ + w63_;
+        w63_ = ARM_SEA_LIT(0.006, 6.0e-03);
+        w5_ = w63_ * w24_;
+        w65_ = w65_ * w38_;
         w15_ = w15_ * w38_;
         w15_ = w33_ * w15_;
-        w15_ = w7_ * w15_;
-        w64_ = w64_ + w15_;
-        w5_ = w5_ - w64_;
-        w64_ = ARM_SEA_LIT(-6.000000000000002e-06, -6.0e-06);
-        w5_ = w5_ + w64_;
-        w5_ = w63_ * w5_;
+        w7_ = w7_ * w15_;
+        w65_ = w65_ + w7_;
+        w5_ = w5_ - w65_;
+        w65_ = ARM_SEA_LIT(-6.000000000000002e-06, -6.0e-06);
+        w5_ = w5_ + w65_;
+        w5_ = w32_ * w5_;
         w18_ = w18_ + w5_;
         w18_ = w1_ * w18_;
         w5_ = w51_ * w18_;
-        w32_ = w32_ + w5_;
+        w64_ = w64_ + w5_;
         w5_ = ARM_SEA_LIT(-2.5e-09, -2.5e-09);
         w21_ = w21_ * w33_;
         w5_ = w5_ - w21_;
         w21_ = ARM_SEA_LIT(1.4998125000000001e-05, 1.4998125e-05);
         w5_ = w5_ + w21_;
-        w63_ = w63_ * w5_;
-        w31_ = w31_ + w63_;
+        w32_ = w32_ * w5_;
+        w31_ = w31_ + w32_;
         w31_ = w1_ * w31_;
-        w63_ = w19_ * w31_;
-        w32_ = w32_ + w63_;
-        w63_ = ARM_SEA_LIT(4.011118068302711e-06, 4.011118e-06);
-        w32_ = w32_ + w63_;
-        Pn_[2] = w32_;
-        w32_ = ARM_SEA_LIT(89.9925, 8.99925e+01);
-        w63_ = ARM_SEA_LIT(10.0, 1.0e+01);
-        w5_ = w63_ * w9_;
-        w32_ = w32_ + w5_;
+        w32_ = w19_ * w31_;
+        w64_ = w64_ + w32_;
+        w32_ = ARM_SEA_LIT(4.011118056880809e-06, 4.011118e-06);
+        w64_ = w64_ + w32_;
+        Pn_[2] = w64_;
+        w64_ = ARM_SEA_LIT(89.9925, 8.99925e+01);
+        w32_ = ARM_SEA_LIT(10.0, 1.0e+01);
+        w5_ = w32_ * w9_;
+        w64_ = w64_ + w5_;
         w5_ = ARM_SEA_LIT(5.0, 5.0);
         w21_ = ARM_SEA_LIT(-0.004499437500000001, -4.4994373e-03);
         w33_ = ARM_SEA_LIT(0.00025, 2.5e-04);
@@ -1647,47 +1648,47 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w4_ = w4_ * w3_;
         w21_ = w21_ - w4_;
         w21_ = w5_ * w21_;
-        w32_ = w32_ + w21_;
-        w32_ = w1_ * w32_;
-        w34_ = w34_ * w32_;
+        w64_ = w64_ + w21_;
+        w64_ = w1_ * w64_;
+        w34_ = w34_ * w64_;
         w11_ = w5_ * w11_;
-        w22_ = w63_ * w22_;
+        w22_ = w32_ * w22_;
         w11_ = w11_ + w22_;
-        w22_ = w63_ * w57_;
+        w22_ = w32_ * w57_;
         w11_ = w11_ + w22_;
         w37_ = w37_ * w6_;
-        w10_ = w10_ * w66_;
+        w10_ = w10_ * w67_;
         w57_ = w33_ * w57_;
         w10_ = w10_ + w57_;
         w37_ = w37_ - w10_;
-        w66_ = w3_ * w66_;
-        w66_ = w29_ * w66_;
-        w37_ = w37_ - w66_;
+        w67_ = w3_ * w67_;
+        w67_ = w29_ * w67_;
+        w37_ = w37_ - w67_;
         w37_ = w5_ * w37_;
         w11_ = w11_ + w37_;
         w11_ = w1_ * w11_;
         w42_ = w42_ * w11_;
         w34_ = w34_ + w42_;
         w42_ = ARM_SEA_LIT(0.03, 3.0e-02);
-        w37_ = w63_ * w55_;
+        w37_ = w32_ * w55_;
         w42_ = w42_ + w37_;
         w37_ = ARM_SEA_LIT(-2.2500000000000005e-06, -2.25e-06);
         w55_ = w33_ * w55_;
         w37_ = w37_ - w55_;
-        w25_ = w25_ * w16_;
-        w37_ = w37_ + w25_;
-        w25_ = ARM_SEA_LIT(4.414500000000001e-08, 4.4145e-08);
-        w25_ = w25_ * w3_;
-        w37_ = w37_ - w25_;
+        w63_ = w63_ * w16_;
+        w37_ = w37_ + w63_;
+        w63_ = ARM_SEA_LIT(4.414500000000001e-08, 4.4145e-08);
+        w63_ = w63_ * w3_;
+        w37_ = w37_ - w63_;
         w37_ = w5_ * w37_;
         w42_ = w42_ + w37_;
         w42_ = w1_ * w42_;
         w47_ = w47_ * w42_;
         w34_ = w34_ + w47_;
         w47_ = ARM_SEA_LIT(-0.25, -2.5e-01);
-        w59_ = w63_ * w59_;
+        w59_ = w32_ * w59_;
         w47_ = w47_ + w59_;
-        w60_ = w63_ * w60_;
+        w60_ = w32_ * w60_;
         w47_ = w47_ + w60_;
         w60_ = ARM_SEA_LIT(0.0003000000000000001, 3.0e-04);
         w56_ = w56_ * w24_;
@@ -1705,23 +1706,23 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w51_ = w51_ * w26_;
         w34_ = w34_ + w51_;
         w51_ = ARM_SEA_LIT(14.99875, 1.499875e+01);
-        w63_ = w63_ * w62_;
-        w51_ = w51_ + w63_;
-        w63_ = ARM_SEA_LIT(0.99925009375, 9.992501e-01);
+        w32_ = w32_ * w62_;
+        w51_ = w51_ + w32_;
+        w32_ = ARM_SEA_LIT(0.99925009375, 9.992501e-01);
         w33_ = w33_ * w62_;
-        w63_ = w63_ - w33_;
+        w32_ = w32_ - w33_;
         w33_ = ARM_SEA_LIT(1.4713160625e-05, 1.471316e-05);
         w33_ = w33_ * w3_;
-        w63_ = w63_ - w33_;
-        w5_ = w5_ * w63_;
+        w32_ = w32_ - w33_;
+        w5_ = w5_ * w32_;
         w51_ = w51_ + w5_;
         w1_ = w1_ * w51_;
         w51_ = w19_ * w1_;
         w34_ = w34_ + w51_;
-        w51_ = ARM_SEA_LIT(3.418969459810512e-11, 3.4189696e-11);
+        w51_ = ARM_SEA_LIT(3.369749733600606e-11, 3.3697496e-11);
         w34_ = w34_ + w51_;
         Pn_[3] = w34_;
-        w34_ = ARM_SEA_LIT(1.57795113190877e-10, 1.5779511e-10);
+        w34_ = ARM_SEA_LIT(3.944877829771925e-11, 3.9448778e-11);
         w19_ = w19_ + w34_;
         Pn_[4] = w19_;
         w19_ = w41_ * w13_;
@@ -1746,26 +1747,26 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w5_ = w51_ * w54_;
         w34_ = w34_ + w5_;
         w5_ = w41_ * w36_;
-        w63_ = w54_ * w44_;
-        w5_ = w5_ + w63_;
-        w63_ = w12_ * w48_;
-        w5_ = w5_ + w63_;
-        w63_ = w58_ * w49_;
-        w5_ = w5_ + w63_;
-        w63_ = w61_ * w50_;
-        w5_ = w5_ + w63_;
-        w63_ = w5_ * w12_;
-        w34_ = w34_ + w63_;
-        w63_ = w41_ * w39_;
+        w32_ = w54_ * w44_;
+        w5_ = w5_ + w32_;
+        w32_ = w12_ * w48_;
+        w5_ = w5_ + w32_;
+        w32_ = w58_ * w49_;
+        w5_ = w5_ + w32_;
+        w32_ = w61_ * w50_;
+        w5_ = w5_ + w32_;
+        w32_ = w5_ * w12_;
+        w34_ = w34_ + w32_;
+        w32_ = w41_ * w39_;
         w33_ = w54_ * w45_;
-        w63_ = w63_ + w33_;
+        w32_ = w32_ + w33_;
         w33_ = w12_ * w49_;
-        w63_ = w63_ + w33_;
+        w32_ = w32_ + w33_;
         w33_ = w58_ * w52_;
-        w63_ = w63_ + w33_;
+        w32_ = w32_ + w33_;
         w33_ = w61_ * w53_;
-        w63_ = w63_ + w33_;
-        w33_ = w63_ * w58_;
+        w32_ = w32_ + w33_;
+        w33_ = w32_ * w58_;
         w34_ = w34_ + w33_;
         w41_ = w41_ * w40_;
         w54_ = w54_ * w46_;
@@ -1778,38 +1779,38 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w41_ = w41_ + w58_;
         w61_ = w41_ * w61_;
         w34_ = w34_ + w61_;
-        w61_ = ARM_SEA_LIT(2.4992012181992442e-14, 2.4992012e-14);
+        w61_ = ARM_SEA_LIT(6.2480288375513135e-15, 6.248029e-15);
         w34_ = w34_ + w61_;
         Pn_[5] = w34_;
         w34_ = w19_ * w2_;
-        w61_ = w51_ * w65_;
+        w61_ = w51_ * w66_;
         w34_ = w34_ + w61_;
         w61_ = w5_ * w8_;
         w34_ = w34_ + w61_;
-        w61_ = w63_ * w18_;
+        w61_ = w32_ * w18_;
         w34_ = w34_ + w61_;
         w61_ = w41_ * w31_;
         w34_ = w34_ + w61_;
-        w61_ = ARM_SEA_LIT(1.1263477384515412e-11, 1.1263477e-11);
+        w61_ = ARM_SEA_LIT(1.029256016603221e-11, 1.029256e-11);
         w34_ = w34_ + w61_;
         Pn_[6] = w34_;
-        w19_ = w19_ * w32_;
+        w19_ = w19_ * w64_;
         w51_ = w51_ * w11_;
         w19_ = w19_ + w51_;
         w5_ = w5_ * w42_;
         w19_ = w19_ + w5_;
-        w63_ = w63_ * w26_;
-        w19_ = w19_ + w63_;
-        w63_ = w41_ * w1_;
-        w19_ = w19_ + w63_;
-        w63_ = ARM_SEA_LIT(6.247377754105361e-11, 6.2473776e-11);
-        w19_ = w19_ + w63_;
+        w32_ = w32_ * w26_;
+        w19_ = w19_ + w32_;
+        w32_ = w41_ * w1_;
+        w19_ = w19_ + w32_;
+        w32_ = ARM_SEA_LIT(1.5618532848193032e-11, 1.5618533e-11);
+        w19_ = w19_ + w32_;
         Pn_[7] = w19_;
-        w19_ = ARM_SEA_LIT(1.6664350793934578e-08, 1.6664352e-08);
+        w19_ = ARM_SEA_LIT(4.1660876984836445e-09, 4.166088e-09);
         w41_ = w41_ + w19_;
         Pn_[8] = w41_;
         w41_ = w2_ * w13_;
-        w19_ = w65_ * w0_;
+        w19_ = w66_ * w0_;
         w41_ = w41_ + w19_;
         w19_ = w8_ * w36_;
         w41_ = w41_ + w19_;
@@ -1818,19 +1819,19 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w19_ = w31_ * w40_;
         w41_ = w41_ + w19_;
         w19_ = w41_ * w2_;
-        w63_ = w2_ * w0_;
-        w5_ = w65_ * w43_;
-        w63_ = w63_ + w5_;
+        w32_ = w2_ * w0_;
+        w5_ = w66_ * w43_;
+        w32_ = w32_ + w5_;
         w5_ = w8_ * w44_;
-        w63_ = w63_ + w5_;
+        w32_ = w32_ + w5_;
         w5_ = w18_ * w45_;
-        w63_ = w63_ + w5_;
+        w32_ = w32_ + w5_;
         w5_ = w31_ * w46_;
-        w63_ = w63_ + w5_;
-        w5_ = w63_ * w65_;
+        w32_ = w32_ + w5_;
+        w5_ = w32_ * w66_;
         w19_ = w19_ + w5_;
         w5_ = w2_ * w36_;
-        w51_ = w65_ * w44_;
+        w51_ = w66_ * w44_;
         w5_ = w5_ + w51_;
         w51_ = w8_ * w48_;
         w5_ = w5_ + w51_;
@@ -1841,7 +1842,7 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w51_ = w5_ * w8_;
         w19_ = w19_ + w51_;
         w51_ = w2_ * w39_;
-        w34_ = w65_ * w45_;
+        w34_ = w66_ * w45_;
         w51_ = w51_ + w34_;
         w34_ = w8_ * w49_;
         w51_ = w51_ + w34_;
@@ -1852,8 +1853,8 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w34_ = w51_ * w18_;
         w19_ = w19_ + w34_;
         w2_ = w2_ * w40_;
-        w65_ = w65_ * w46_;
-        w2_ = w2_ + w65_;
+        w66_ = w66_ * w46_;
+        w2_ = w2_ + w66_;
         w8_ = w8_ * w50_;
         w2_ = w2_ + w8_;
         w18_ = w18_ * w53_;
@@ -1862,25 +1863,25 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w2_ = w2_ + w18_;
         w31_ = w2_ * w31_;
         w19_ = w19_ + w31_;
-        w31_ = ARM_SEA_LIT(0.008097480438434187, 8.09748e-03);
+        w31_ = ARM_SEA_LIT(0.008097480386850079, 8.09748e-03);
         w19_ = w19_ + w31_;
         Pn_[9] = w19_;
-        w41_ = w41_ * w32_;
-        w63_ = w63_ * w11_;
-        w41_ = w41_ + w63_;
+        w41_ = w41_ * w64_;
+        w32_ = w32_ * w11_;
+        w41_ = w41_ + w32_;
         w5_ = w5_ * w42_;
         w41_ = w41_ + w5_;
         w51_ = w51_ * w26_;
         w41_ = w41_ + w51_;
         w51_ = w2_ * w1_;
         w41_ = w41_ + w51_;
-        w51_ = ARM_SEA_LIT(4.3064907221985566e-08, 4.3064908e-08);
+        w51_ = ARM_SEA_LIT(4.0730459461781325e-08, 4.073046e-08);
         w41_ = w41_ + w51_;
         Pn_[10] = w41_;
-        w41_ = ARM_SEA_LIT(7.804922081845923e-07, 7.804922e-07);
+        w41_ = ARM_SEA_LIT(1.9512305204614807e-07, 1.9512305e-07);
         w2_ = w2_ + w41_;
         Pn_[11] = w2_;
-        w13_ = w32_ * w13_;
+        w13_ = w64_ * w13_;
         w2_ = w11_ * w0_;
         w13_ = w13_ + w2_;
         w2_ = w42_ * w36_;
@@ -1889,8 +1890,8 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w13_ = w13_ + w2_;
         w2_ = w1_ * w40_;
         w13_ = w13_ + w2_;
-        w13_ = w13_ * w32_;
-        w0_ = w32_ * w0_;
+        w13_ = w13_ * w64_;
+        w0_ = w64_ * w0_;
         w43_ = w11_ * w43_;
         w0_ = w0_ + w43_;
         w43_ = w42_ * w44_;
@@ -1901,7 +1902,7 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w0_ = w0_ + w43_;
         w0_ = w0_ * w11_;
         w13_ = w13_ + w0_;
-        w36_ = w32_ * w36_;
+        w36_ = w64_ * w36_;
         w44_ = w11_ * w44_;
         w36_ = w36_ + w44_;
         w48_ = w42_ * w48_;
@@ -1912,7 +1913,7 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w36_ = w36_ + w48_;
         w36_ = w36_ * w42_;
         w13_ = w13_ + w36_;
-        w39_ = w32_ * w39_;
+        w39_ = w64_ * w39_;
         w45_ = w11_ * w45_;
         w39_ = w39_ + w45_;
         w49_ = w42_ * w49_;
@@ -1923,45 +1924,45 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         w39_ = w39_ + w52_;
         w39_ = w39_ * w26_;
         w13_ = w13_ + w39_;
-        w32_ = w32_ * w40_;
+        w64_ = w64_ * w40_;
         w11_ = w11_ * w46_;
-        w32_ = w32_ + w11_;
+        w64_ = w64_ + w11_;
         w42_ = w42_ * w50_;
-        w32_ = w32_ + w42_;
+        w64_ = w64_ + w42_;
         w26_ = w26_ * w53_;
-        w32_ = w32_ + w26_;
+        w64_ = w64_ + w26_;
         w26_ = w1_ * w27_;
-        w32_ = w32_ + w26_;
-        w1_ = w32_ * w1_;
+        w64_ = w64_ + w26_;
+        w1_ = w64_ * w1_;
         w13_ = w13_ + w1_;
-        w1_ = ARM_SEA_LIT(1.665848812353438e-07, 1.6658488e-07);
+        w1_ = ARM_SEA_LIT(4.164653311416531e-08, 4.1646533e-08);
         w13_ = w13_ + w1_;
         Pn_[12] = w13_;
-        w13_ = ARM_SEA_LIT(4.998946272585086e-05, 4.9989463e-05);
-        w32_ = w32_ + w13_;
-        Pn_[13] = w32_;
-        w27_ = w27_ + w7_;
+        w13_ = ARM_SEA_LIT(1.2497365681462715e-05, 1.2497366e-05);
+        w64_ = w64_ + w13_;
+        Pn_[13] = w64_;
+        w27_ = w27_ + w25_;
         Pn_[14] = w27_;
-        if (!(xn_[0] * xn_[0] <= ARM_SEA_LIT(89867286122480.3, 8.986728e+13)
-              && xn_[1] * xn_[1] <= ARM_SEA_LIT(949917847474.5511, 9.4991784e+11)
-              && xn_[2] * xn_[2] <= ARM_SEA_LIT(1.1850192564977265e+19, 1.1850192e+19)
-              && xn_[3] * xn_[3] <= ARM_SEA_LIT(2.29607929875381e+17, 2.2960794e+17)
-              && xn_[4] * xn_[4] <= ARM_SEA_LIT(3.787006613353081e+20, 3.7870066e+20)
-              && Pn_[0] > ARM_SEA_LIT(0.0, 0.0) && Pn_[0] <= ARM_SEA_LIT(89867286122480.3, 8.986728e+13)
+        if (!(xn_[0] * xn_[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
+              && xn_[1] * xn_[1] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
+              && xn_[2] * xn_[2] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
+              && xn_[3] * xn_[3] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
+              && xn_[4] * xn_[4] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20)
+              && Pn_[0] > ARM_SEA_LIT(0.0, 0.0) && Pn_[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
               && ARM_SEA_FINITE(Pn_[1])
               && ARM_SEA_FINITE(Pn_[2])
               && ARM_SEA_FINITE(Pn_[3])
               && ARM_SEA_FINITE(Pn_[4])
-              && Pn_[5] > ARM_SEA_LIT(0.0, 0.0) && Pn_[5] <= ARM_SEA_LIT(949917847474.5511, 9.4991784e+11)
+              && Pn_[5] > ARM_SEA_LIT(0.0, 0.0) && Pn_[5] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
               && ARM_SEA_FINITE(Pn_[6])
               && ARM_SEA_FINITE(Pn_[7])
               && ARM_SEA_FINITE(Pn_[8])
-              && Pn_[9] > ARM_SEA_LIT(0.0, 0.0) && Pn_[9] <= ARM_SEA_LIT(1.1850192564977265e+19, 1.1850192e+19)
+              && Pn_[9] > ARM_SEA_LIT(0.0, 0.0) && Pn_[9] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
               && ARM_SEA_FINITE(Pn_[10])
               && ARM_SEA_FINITE(Pn_[11])
-              && Pn_[12] > ARM_SEA_LIT(0.0, 0.0) && Pn_[12] <= ARM_SEA_LIT(2.29607929875381e+17, 2.2960794e+17)
+              && Pn_[12] > ARM_SEA_LIT(0.0, 0.0) && Pn_[12] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
               && ARM_SEA_FINITE(Pn_[13])
-              && Pn_[14] > ARM_SEA_LIT(0.0, 0.0) && Pn_[14] <= ARM_SEA_LIT(3.787006613353081e+20, 3.7870066e+20))) {
+              && Pn_[14] > ARM_SEA_LIT(0.0, 0.0) && Pn_[14] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20))) {
             const uint_least8_t status_ = ekf->status | ARM_SEA_STATUS_STATE;
             arm_sea_ekf_init(ekf);
             ekf->status = status_;
@@ -1996,7 +1997,7 @@ ARM_SEA_INLINE arm_sea_real arm_sea_ekf_step(arm_sea_ekf_t *ekf, arm_sea_real ta
 {
     const arm_sea_real estimate_ = arm_sea_ekf_update(ekf, theta_m, theta_l);
     arm_sea_ekf_predict(ekf, tau_m);
-    if (!(estimate_ * estimate_ <= ARM_SEA_LIT(3.787006613353081e+20, 3.7870066e+20))) {
+    if (!(estimate_ * estimate_ <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20))) {
         return ekf->x[4];
     }
     return estimate_;

@@ -2,7 +2,7 @@
  * Do not edit: change the topology file and run `rfsea-gen generate arm_sea.toml`.
  *
  * Rotary SEA lifting an arm against gravity, with Coulomb friction on the motor
- * Topology file arm_sea.toml, sha256 9f3e58baf7ce7d7f465e051ee8d7de56fe3184e55a4db2a00cc831c04400941c
+ * Topology file arm_sea.toml, sha256 38185cffdc1795296d7b5971f29b4940443144a32014f52a9d75bf01c5d574f3
  *
  * Integer-only Kalman filter: the steady-state filter of arm_sea_observer.h
  * in 32-bit integers with 64-bit sums, for cores without an FPU (Cortex-M0,
@@ -17,25 +17,25 @@
  *   F * ARM_SEA_Q_EST_LSB is the estimate of tau_ext [N*m].
  *
  * Units (one count of each is worth its _LSB, in SI):
- *   input tau_m: ARM_SEA_Q_U_LSB_TAU_M = 2^-18 N*m; full scale 2417.4535869646,
- *     saturated at +-ARM_SEA_Q_U_MAX_TAU_M = 633720953 counts (ARM_SEA_Q_STATUS_INPUT);
+ *   input tau_m: ARM_SEA_Q_U_LSB_TAU_M = 2^-17 N*m; full scale 4834.75176133642,
+ *     saturated at +-ARM_SEA_Q_U_MAX_TAU_M = 633700582 counts (ARM_SEA_Q_STATUS_INPUT);
  *   measured theta_m: raw sensor counts, ARM_SEA_Q_Y_LSB_THETA_M = 0.0003834951969714103 rad;
- *     accepted while |counts| <= ARM_SEA_Q_Y_MAX_THETA_M = 1048576 (2^20.0);
+ *     accepted while |counts| <= ARM_SEA_Q_Y_MAX_THETA_M = 2097152 (2^21.0);
  *   measured theta_l: raw sensor counts, ARM_SEA_Q_Y_LSB_THETA_L = 2.3968449810713143e-05 rad;
  *     accepted while |counts| <= ARM_SEA_Q_Y_MAX_THETA_L = 1048576 (2^20.0);
- *   estimate: ARM_SEA_Q_EST_LSB = 2^-16 N*m; saturated at +-ARM_SEA_Q_EST_MAX = 661946161
- *     (full scale 10100.496841430664 N*m).
+ *   estimate: ARM_SEA_Q_EST_LSB = 2^-16 N*m; saturated at +-ARM_SEA_Q_EST_MAX = 820067696
+ *     (full scale 12513.239990234375 N*m).
  *
  * State formats (Q formats of the SI unit: x = X * LSB), from the l1 bound of
  * the filter x+ = Phi x + Ad M y + Bd u (Phi = Ad (I - M C)) with the counts
  * at their limits and the inputs at full scale; each
  * state saturates at its bound (ARM_SEA_Q_STATUS_STATE):
- *   x[0] theta_m [rad]: LSB 2^-20, |X| <= 770434552 (734.7436447143555 rad)
- *   x[1] theta_l [rad]: LSB 2^-24, |X| <= 999211428 (59.557642221450806 rad)
- *   x[2] theta_m_dot [rad/s]: LSB 2^-11, |X| <= 698698134 (341161.1982421875 rad/s)
- *   x[3] theta_l_dot [rad/s]: LSB 2^-15, |X| <= 959991080 (29296.602783203125 rad/s)
- *   x[4] tau_ext [N*m]: LSB 2^-16, |X| <= 661946161 (10100.496841430664 N*m)
- * Innovations e = y - C x in theta_m counts / 256, theta_l counts / 256.
+ *   x[0] theta_m [rad]: LSB 2^-19, |X| <= 764872513 (1458.8785419464111 rad)
+ *   x[1] theta_l [rad]: LSB 2^-24, |X| <= 948801832 (56.55299615859985 rad)
+ *   x[2] theta_m_dot [rad/s]: LSB 2^-10, |X| <= 686591527 (670499.5380859375 rad/s)
+ *   x[3] theta_l_dot [rad/s]: LSB 2^-15, |X| <= 729473429 (22261.76235961914 rad/s)
+ *   x[4] tau_ext [N*m]: LSB 2^-16, |X| <= 820067696 (12513.239990234375 N*m)
+ * Innovations e = y - C x in theta_m counts / 128, theta_l counts / 256.
  *
  * Arithmetic, and why nothing overflows: every signal v (state, innovation,
  * input) is 32-bit and bounded by its saturation below 2^31; it is split as
@@ -48,11 +48,11 @@
  * half up ((sum + 2^(s-1)) >> s) and saturated. The generator bounds every
  * partial product and accumulator from the saturation limits and the
  * coefficients: 2 accumulators are provably within int32 and are int32,
- * 6 are int64 (the largest is 2^42.1, below 2^62), so no signed
+ * 6 are int64 (the largest is 2^41.1, below 2^62), so no signed
  * overflow can occur for any arguments (rfsea_gen.fixed.check_bounds). An
  * int64 row sums its products in int32 partials where their bounds allow
  * (one per shift, added once as two words) and folds the old state in:
- * 25 int64 additions, 38 two-product and 0 one-product terms a step.
+ * 19 int64 additions, 38 two-product and 0 one-product terms a step.
  * Requires a compiler whose >> of a negative signed integer is arithmetic
  * (GCC, Clang, Arm Compiler, IAR: checked at compile time below).
  *
@@ -125,17 +125,17 @@ typedef char arm_sea_q_arithmetic_shift_[((-8) >> 1) == -4 ? 1 : -1];
 #define ARM_SEA_Q_STATUS_INPUT 2u
 #define ARM_SEA_Q_STATUS_RANGE 4u
 #define ARM_SEA_Q_STATUS_STATE 8u
-#define ARM_SEA_Q_U_LSB_TAU_M 3.814697265625e-06  /* N*m per count */
-#define ARM_SEA_Q_U_MAX_TAU_M INT32_C(633720953)
+#define ARM_SEA_Q_U_LSB_TAU_M 7.62939453125e-06  /* N*m per count */
+#define ARM_SEA_Q_U_MAX_TAU_M INT32_C(633700582)
 #define ARM_SEA_Q_Y_LSB_THETA_M 0.0003834951969714103  /* rad per count */
-#define ARM_SEA_Q_Y_MAX_THETA_M INT32_C(1048576)
+#define ARM_SEA_Q_Y_MAX_THETA_M INT32_C(2097152)
 #define ARM_SEA_Q_Y_LSB_THETA_L 2.3968449810713143e-05  /* rad per count */
 #define ARM_SEA_Q_Y_MAX_THETA_L INT32_C(1048576)
 #define ARM_SEA_Q_EST_LSB 1.52587890625e-05  /* N*m per count */
-#define ARM_SEA_Q_EST_MAX INT32_C(661946161)
-#define ARM_SEA_Q_X_LSB_THETA_M 9.5367431640625e-07  /* rad per count */
+#define ARM_SEA_Q_EST_MAX INT32_C(820067696)
+#define ARM_SEA_Q_X_LSB_THETA_M 1.9073486328125e-06  /* rad per count */
 #define ARM_SEA_Q_X_LSB_THETA_L 5.960464477539063e-08  /* rad per count */
-#define ARM_SEA_Q_X_LSB_THETA_M_DOT 0.00048828125  /* rad/s per count */
+#define ARM_SEA_Q_X_LSB_THETA_M_DOT 0.0009765625  /* rad/s per count */
 #define ARM_SEA_Q_X_LSB_THETA_L_DOT 3.0517578125e-05  /* rad/s per count */
 #define ARM_SEA_Q_X_LSB_TAU_EXT 1.52587890625e-05  /* N*m per count */
 
@@ -181,16 +181,16 @@ ARM_SEA_Q_INLINE void arm_sea_kfq_init_from(arm_sea_kfq_t *kf, int32_t theta_m, 
         kf->status = ARM_SEA_Q_STATUS_RANGE;
         return;
     }
-    kf->x[0] = arm_sea_q_sat_(((int64_t)408803 * theta_m + (int64_t)9288 * theta_l + INT64_C(512)) >> 10,
-                           INT32_C(770434552), &unused_, ARM_SEA_Q_STATUS_STATE);
-    kf->x[1] = arm_sea_q_sat_(((int64_t)-1956 * theta_m + (int64_t)210834826 * theta_l + INT64_C(262144)) >> 19,
-                           INT32_C(999211428), &unused_, ARM_SEA_Q_STATUS_STATE);
-    kf->x[2] = arm_sea_q_sat_(((int64_t)-9491 * theta_m + (int64_t)29658 * theta_l + INT64_C(1024)) >> 11,
-                           INT32_C(698698134), &unused_, ARM_SEA_Q_STATUS_STATE);
-    kf->x[3] = arm_sea_q_sat_(((int64_t)-9557 * theta_m + (int64_t)29864 * theta_l + INT64_C(262144)) >> 19,
-                           INT32_C(959991080), &unused_, ARM_SEA_Q_STATUS_STATE);
-    kf->x[4] = arm_sea_q_sat_(((int64_t)-9719 * theta_m + (int64_t)30963 * theta_l + INT64_C(32)) >> 6,
-                           INT32_C(661946161), &unused_, ARM_SEA_Q_STATUS_STATE);
+    kf->x[0] = arm_sea_q_sat_(((int64_t)408803 * theta_m + (int64_t)9288 * theta_l + INT64_C(1024)) >> 11,
+                           INT32_C(764872513), &unused_, ARM_SEA_Q_STATUS_STATE);
+    kf->x[1] = arm_sea_q_sat_(((int64_t)94 * theta_m + (int64_t)210828419 * theta_l + INT64_C(262144)) >> 19,
+                           INT32_C(948801832), &unused_, ARM_SEA_Q_STATUS_STATE);
+    kf->x[2] = arm_sea_q_sat_(((int64_t)-9490 * theta_m + (int64_t)29657 * theta_l + INT64_C(2048)) >> 12,
+                           INT32_C(686591527), &unused_, ARM_SEA_Q_STATUS_STATE);
+    kf->x[3] = arm_sea_q_sat_(((int64_t)-14461 * theta_m + (int64_t)45192 * theta_l + INT64_C(524288)) >> 20,
+                           INT32_C(729473429), &unused_, ARM_SEA_Q_STATUS_STATE);
+    kf->x[4] = arm_sea_q_sat_(((int64_t)-9693 * theta_m + (int64_t)30883 * theta_l + INT64_C(32)) >> 6,
+                           INT32_C(820067696), &unused_, ARM_SEA_Q_STATUS_STATE);
     (void)unused_;
 }
 
@@ -237,7 +237,7 @@ ARM_SEA_Q_INLINE int32_t arm_sea_kfq_step(arm_sea_kfq_t *kf, int32_t tau_m, int3
             cx_ = acc_ >> 1;
 #endif
         }
-        e0_ = arm_sea_q_sat_((int64_t)theta_m * INT64_C(256) - cx_, INT32_C(758909326), &kf->status, ARM_SEA_Q_STATUS_STATE);
+        e0_ = arm_sea_q_sat_((int64_t)theta_m * INT64_C(128) - cx_, INT32_C(755368422), &kf->status, ARM_SEA_Q_STATUS_STATE);
         {
 #if ARM_SEA_Q_WIDE_MULTIPLY
             int32_t acc_ = INT32_C(1);
@@ -249,7 +249,7 @@ ARM_SEA_Q_INLINE int32_t arm_sea_kfq_step(arm_sea_kfq_t *kf, int32_t tau_m, int3
             cx_ = acc_ >> 1;
 #endif
         }
-        e1_ = arm_sea_q_sat_((int64_t)theta_l * INT64_C(256) - cx_, INT32_C(904553208), &kf->status, ARM_SEA_Q_STATUS_STATE);
+        e1_ = arm_sea_q_sat_((int64_t)theta_l * INT64_C(256) - cx_, INT32_C(872461463), &kf->status, ARM_SEA_Q_STATUS_STATE);
     } else {
         kf->status |= ARM_SEA_Q_STATUS_RANGE;   /* prediction only */
     }
@@ -266,60 +266,59 @@ ARM_SEA_Q_INLINE int32_t arm_sea_kfq_step(arm_sea_kfq_t *kf, int32_t tau_m, int3
 #if ARM_SEA_Q_WIDE_MULTIPLY
             int64_t acc_ = (int64_t)kf->x[0] * INT64_C(64) + INT64_C(32);
             acc_ += ((int64_t)48453 * e0_) >> 9;
-            acc_ += ((int64_t)34462 * e1_) >> 15;
+            acc_ += ((int64_t)62651 * e1_) >> 17;
             acc_ += ((int64_t)62717 * u0_) >> 14;
             acc_ -= ((int64_t)60201 * x0_) >> 19;
-            acc_ += ((int64_t)47032 * x1_) >> 17;
+            acc_ += ((int64_t)47032 * x1_) >> 18;
             acc_ += ((int64_t)57023 * x2_) >> 11;
-            acc_ += ((int64_t)32983 * x3_) >> 19;
-            acc_ += ((int64_t)42908 * x4_) >> 30;
+            acc_ += ((int64_t)32983 * x3_) >> 20;
+            acc_ += ((int64_t)42908 * x4_) >> 31;
             d0_ = acc_ >> 6;
 #else
-            int32_t p_ = 0, g1_ = 0, g2_ = 0, g5_ = 0, g6_ = 0, g7_ = 0;
+            int32_t p_ = 0, g2_ = 0, g5_ = 0, g6_ = 0, g7_ = 0;
             int64_t acc_;
             p_ += (int32_t)((48453u * (uint32_t)e0_l_) >> 9);
-            p_ += (int32_t)((34462u * (uint32_t)e1_l_) >> 15);
+            p_ += ((int32_t)62651 * e1_h_ + (int32_t)((62651u * (uint32_t)e1_l_) >> 16)) >> 1;
             p_ += (int32_t)((62717u * (uint32_t)u0_l_) >> 14);
             p_ -= ((int32_t)60201 * x0_h_ + (int32_t)((60201u * (uint32_t)x0_l_) >> 16)) >> 3;
-            p_ += ((int32_t)47032 * x1_h_ + (int32_t)((47032u * (uint32_t)x1_l_) >> 16)) >> 1;
+            p_ += ((int32_t)47032 * x1_h_ + (int32_t)((47032u * (uint32_t)x1_l_) >> 16)) >> 2;
             p_ += (int32_t)((57023u * (uint32_t)x2_l_) >> 11);
-            p_ += ((int32_t)32983 * x3_h_ + (int32_t)((32983u * (uint32_t)x3_l_) >> 16)) >> 3;
-            p_ += ((int32_t)42908 * x4_h_ + (int32_t)((42908u * (uint32_t)x4_l_) >> 16)) >> 14;
-            g1_ += (int32_t)34462 * e1_h_;
+            p_ += ((int32_t)32983 * x3_h_ + (int32_t)((32983u * (uint32_t)x3_l_) >> 16)) >> 4;
+            p_ += ((int32_t)42908 * x4_h_ + (int32_t)((42908u * (uint32_t)x4_l_) >> 16)) >> 15;
             g2_ += (int32_t)62717 * u0_h_;
             g5_ += (int32_t)57023 * x2_h_;
             g6_ += kf->x[0];
             g7_ += (int32_t)48453 * e0_h_;
-            acc_ = INT64_C(32) + p_ + (int64_t)(g1_ >> 31) * INT64_C(4294967296) + (int64_t)((uint32_t)g1_ << 1) + (int64_t)(g2_ >> 30) * INT64_C(4294967296) + (int64_t)((uint32_t)g2_ << 2) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g7_ >> 25) * INT64_C(4294967296) + (int64_t)((uint32_t)g7_ << 7);
+            acc_ = INT64_C(32) + p_ + (int64_t)(g2_ >> 30) * INT64_C(4294967296) + (int64_t)((uint32_t)g2_ << 2) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g7_ >> 25) * INT64_C(4294967296) + (int64_t)((uint32_t)g7_ << 7);
             d0_ = acc_ >> 6;
 #endif
         }
         {
 #if ARM_SEA_Q_WIDE_MULTIPLY
             int64_t acc_ = (int64_t)kf->x[1] * INT64_C(64) + INT64_C(32);
-            acc_ += ((int64_t)34006 * e0_) >> 17;
-            acc_ += ((int64_t)47132 * e1_) >> 9;
-            acc_ += ((int64_t)42908 * u0_) >> 28;
-            acc_ += ((int64_t)64391 * x0_) >> 22;
+            acc_ += ((int64_t)38646 * e0_) >> 16;
+            acc_ += ((int64_t)37603 * e1_) >> 9;
+            acc_ += ((int64_t)42908 * u0_) >> 27;
+            acc_ += ((int64_t)64391 * x0_) >> 21;
             acc_ -= ((int64_t)51293 * x1_) >> 20;
-            acc_ += ((int64_t)40530 * x2_) >> 24;
+            acc_ += ((int64_t)40530 * x2_) >> 23;
             acc_ += ((int64_t)33542 * x3_) >> 10;
             acc_ += ((int64_t)42941 * x4_) >> 20;
             d1_ = acc_ >> 6;
 #else
             int32_t p_ = 0, g6_ = 0, g7_ = 0;
             int64_t acc_;
-            p_ += ((int32_t)34006 * e0_h_ + (int32_t)((34006u * (uint32_t)e0_l_) >> 16)) >> 1;
-            p_ += (int32_t)((47132u * (uint32_t)e1_l_) >> 9);
-            p_ += ((int32_t)42908 * u0_h_ + (int32_t)((42908u * (uint32_t)u0_l_) >> 16)) >> 12;
-            p_ += ((int32_t)64391 * x0_h_ + (int32_t)((64391u * (uint32_t)x0_l_) >> 16)) >> 6;
+            p_ += (int32_t)38646 * e0_h_ + (int32_t)((38646u * (uint32_t)e0_l_) >> 16);
+            p_ += (int32_t)((37603u * (uint32_t)e1_l_) >> 9);
+            p_ += ((int32_t)42908 * u0_h_ + (int32_t)((42908u * (uint32_t)u0_l_) >> 16)) >> 11;
+            p_ += ((int32_t)64391 * x0_h_ + (int32_t)((64391u * (uint32_t)x0_l_) >> 16)) >> 5;
             p_ -= ((int32_t)51293 * x1_h_ + (int32_t)((51293u * (uint32_t)x1_l_) >> 16)) >> 4;
-            p_ += ((int32_t)40530 * x2_h_ + (int32_t)((40530u * (uint32_t)x2_l_) >> 16)) >> 8;
+            p_ += ((int32_t)40530 * x2_h_ + (int32_t)((40530u * (uint32_t)x2_l_) >> 16)) >> 7;
             p_ += (int32_t)((33542u * (uint32_t)x3_l_) >> 10);
             p_ += ((int32_t)42941 * x4_h_ + (int32_t)((42941u * (uint32_t)x4_l_) >> 16)) >> 4;
             g6_ += kf->x[1];
             g6_ += (int32_t)33542 * x3_h_;
-            g7_ += (int32_t)47132 * e1_h_;
+            g7_ += (int32_t)37603 * e1_h_;
             acc_ = INT64_C(32) + p_ + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g7_ >> 25) * INT64_C(4294967296) + (int64_t)((uint32_t)g7_ << 7);
             d1_ = acc_ >> 6;
 #endif
@@ -327,89 +326,86 @@ ARM_SEA_Q_INLINE int32_t arm_sea_kfq_step(arm_sea_kfq_t *kf, int32_t tau_m, int3
         {
 #if ARM_SEA_Q_WIDE_MULTIPLY
             int64_t acc_ = (int64_t)kf->x[2] * INT64_C(64) + INT64_C(32);
-            acc_ += ((int64_t)47102 * e0_) >> 10;
-            acc_ += ((int64_t)38217 * e1_) >> 14;
+            acc_ += ((int64_t)47103 * e0_) >> 10;
+            acc_ += ((int64_t)64947 * e1_) >> 16;
             acc_ += ((int64_t)58007 * u0_) >> 12;
             acc_ -= ((int64_t)55671 * x0_) >> 17;
-            acc_ += ((int64_t)43493 * x1_) >> 15;
+            acc_ += ((int64_t)43493 * x1_) >> 16;
             acc_ -= ((int64_t)37397 * x2_) >> 11;
-            acc_ += ((int64_t)47028 * x3_) >> 17;
-            acc_ += ((int64_t)41229 * x4_) >> 27;
+            acc_ += ((int64_t)47028 * x3_) >> 18;
+            acc_ += ((int64_t)41229 * x4_) >> 28;
             d2_ = acc_ >> 6;
 #else
-            int32_t p_ = 0, g1_ = 0, g2_ = 0, g4_ = 0, g5_ = 0, g6_ = 0;
+            int32_t p_ = 0, g4_ = 0, g5_ = 0, g6_ = 0;
             int64_t acc_;
-            p_ += (int32_t)((47102u * (uint32_t)e0_l_) >> 10);
-            p_ += (int32_t)((38217u * (uint32_t)e1_l_) >> 14);
+            p_ += (int32_t)((47103u * (uint32_t)e0_l_) >> 10);
+            p_ += (int32_t)64947 * e1_h_ + (int32_t)((64947u * (uint32_t)e1_l_) >> 16);
             p_ += (int32_t)((58007u * (uint32_t)u0_l_) >> 12);
             p_ -= ((int32_t)55671 * x0_h_ + (int32_t)((55671u * (uint32_t)x0_l_) >> 16)) >> 1;
-            p_ += (int32_t)((43493u * (uint32_t)x1_l_) >> 15);
+            p_ += (int32_t)43493 * x1_h_ + (int32_t)((43493u * (uint32_t)x1_l_) >> 16);
             p_ -= (int32_t)((37397u * (uint32_t)x2_l_) >> 11);
-            p_ += ((int32_t)47028 * x3_h_ + (int32_t)((47028u * (uint32_t)x3_l_) >> 16)) >> 1;
-            p_ += ((int32_t)41229 * x4_h_ + (int32_t)((41229u * (uint32_t)x4_l_) >> 16)) >> 11;
-            g1_ += (int32_t)43493 * x1_h_;
-            g2_ += (int32_t)38217 * e1_h_;
+            p_ += ((int32_t)47028 * x3_h_ + (int32_t)((47028u * (uint32_t)x3_l_) >> 16)) >> 2;
+            p_ += ((int32_t)41229 * x4_h_ + (int32_t)((41229u * (uint32_t)x4_l_) >> 16)) >> 12;
             g4_ += (int32_t)58007 * u0_h_;
             g5_ -= (int32_t)37397 * x2_h_;
             g6_ += kf->x[2];
-            g6_ += (int32_t)47102 * e0_h_;
-            acc_ = INT64_C(32) + p_ + (int64_t)(g1_ >> 31) * INT64_C(4294967296) + (int64_t)((uint32_t)g1_ << 1) + (int64_t)(g2_ >> 30) * INT64_C(4294967296) + (int64_t)((uint32_t)g2_ << 2) + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
+            g6_ += (int32_t)47103 * e0_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
             d2_ = acc_ >> 6;
 #endif
         }
         {
 #if ARM_SEA_Q_WIDE_MULTIPLY
             int64_t acc_ = (int64_t)kf->x[3] * INT64_C(64) + INT64_C(32);
-            acc_ += ((int64_t)37127 * e0_) >> 18;
-            acc_ += ((int64_t)34242 * e1_) >> 9;
-            acc_ += ((int64_t)41229 * u0_) >> 25;
-            acc_ += ((int64_t)62852 * x0_) >> 20;
+            acc_ += ((int64_t)51390 * e0_) >> 17;
+            acc_ += ((int64_t)45280 * e1_) >> 10;
+            acc_ += ((int64_t)41229 * u0_) >> 24;
+            acc_ += ((int64_t)62852 * x0_) >> 19;
             acc_ -= ((int64_t)50067 * x1_) >> 18;
-            acc_ += ((int64_t)57788 * x2_) >> 22;
+            acc_ += ((int64_t)57788 * x2_) >> 21;
             acc_ -= ((int64_t)34032 * x3_) >> 19;
             acc_ += ((int64_t)41927 * x4_) >> 18;
             d3_ = acc_ >> 6;
 #else
-            int32_t p_ = 0, g6_ = 0, g7_ = 0;
+            int32_t p_ = 0, g6_ = 0;
             int64_t acc_;
-            p_ += ((int32_t)37127 * e0_h_ + (int32_t)((37127u * (uint32_t)e0_l_) >> 16)) >> 2;
-            p_ += (int32_t)((34242u * (uint32_t)e1_l_) >> 9);
-            p_ += ((int32_t)41229 * u0_h_ + (int32_t)((41229u * (uint32_t)u0_l_) >> 16)) >> 9;
-            p_ += ((int32_t)62852 * x0_h_ + (int32_t)((62852u * (uint32_t)x0_l_) >> 16)) >> 4;
+            p_ += ((int32_t)51390 * e0_h_ + (int32_t)((51390u * (uint32_t)e0_l_) >> 16)) >> 1;
+            p_ += (int32_t)((45280u * (uint32_t)e1_l_) >> 10);
+            p_ += ((int32_t)41229 * u0_h_ + (int32_t)((41229u * (uint32_t)u0_l_) >> 16)) >> 8;
+            p_ += ((int32_t)62852 * x0_h_ + (int32_t)((62852u * (uint32_t)x0_l_) >> 16)) >> 3;
             p_ -= ((int32_t)50067 * x1_h_ + (int32_t)((50067u * (uint32_t)x1_l_) >> 16)) >> 2;
-            p_ += ((int32_t)57788 * x2_h_ + (int32_t)((57788u * (uint32_t)x2_l_) >> 16)) >> 6;
+            p_ += ((int32_t)57788 * x2_h_ + (int32_t)((57788u * (uint32_t)x2_l_) >> 16)) >> 5;
             p_ -= ((int32_t)34032 * x3_h_ + (int32_t)((34032u * (uint32_t)x3_l_) >> 16)) >> 3;
             p_ += ((int32_t)41927 * x4_h_ + (int32_t)((41927u * (uint32_t)x4_l_) >> 16)) >> 2;
             g6_ += kf->x[3];
-            g7_ += (int32_t)34242 * e1_h_;
-            acc_ = INT64_C(32) + p_ + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g7_ >> 25) * INT64_C(4294967296) + (int64_t)((uint32_t)g7_ << 7);
+            g6_ += (int32_t)45280 * e1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6);
             d3_ = acc_ >> 6;
 #endif
         }
         {
 #if ARM_SEA_Q_WIDE_MULTIPLY
             int64_t acc_ = (int64_t)kf->x[4] * INT64_C(64) + INT64_C(32);
-            acc_ -= ((int64_t)53011 * e0_) >> 13;
-            acc_ += ((int64_t)40281 * e1_) >> 3;
+            acc_ += ((int64_t)45079 * e0_) >> 17;
+            acc_ += ((int64_t)44372 * e1_) >> 4;
             d4_ = acc_ >> 6;
 #else
-            int32_t p_ = 0, g3_ = 0, g6_ = 0, g13_ = 0;
+            int32_t p_ = 0, g6_ = 0, g12_ = 0;
             int64_t acc_;
-            p_ -= (int32_t)((53011u * (uint32_t)e0_l_) >> 13);
-            p_ += (int32_t)((40281u * (uint32_t)e1_l_) >> 3);
-            g3_ -= (int32_t)53011 * e0_h_;
+            p_ += ((int32_t)45079 * e0_h_ + (int32_t)((45079u * (uint32_t)e0_l_) >> 16)) >> 1;
+            p_ += (int32_t)((44372u * (uint32_t)e1_l_) >> 4);
             g6_ += kf->x[4];
-            g13_ += (int32_t)40281 * e1_h_;
-            acc_ = INT64_C(32) + p_ + (int64_t)(g3_ >> 29) * INT64_C(4294967296) + (int64_t)((uint32_t)g3_ << 3) + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g13_ >> 19) * INT64_C(4294967296) + (int64_t)((uint32_t)g13_ << 13);
+            g12_ += (int32_t)44372 * e1_h_;
+            acc_ = INT64_C(32) + p_ + (int64_t)(g6_ >> 26) * INT64_C(4294967296) + (int64_t)((uint32_t)g6_ << 6) + (int64_t)(g12_ >> 20) * INT64_C(4294967296) + (int64_t)((uint32_t)g12_ << 12);
             d4_ = acc_ >> 6;
 #endif
         }
     }
-    kf->x[0] = arm_sea_q_sat_(d0_, INT32_C(770434552), &kf->status, ARM_SEA_Q_STATUS_STATE);
-    kf->x[1] = arm_sea_q_sat_(d1_, INT32_C(999211428), &kf->status, ARM_SEA_Q_STATUS_STATE);
-    kf->x[2] = arm_sea_q_sat_(d2_, INT32_C(698698134), &kf->status, ARM_SEA_Q_STATUS_STATE);
-    kf->x[3] = arm_sea_q_sat_(d3_, INT32_C(959991080), &kf->status, ARM_SEA_Q_STATUS_STATE);
-    kf->x[4] = arm_sea_q_sat_(d4_, INT32_C(661946161), &kf->status, ARM_SEA_Q_STATUS_STATE);
+    kf->x[0] = arm_sea_q_sat_(d0_, INT32_C(764872513), &kf->status, ARM_SEA_Q_STATUS_STATE);
+    kf->x[1] = arm_sea_q_sat_(d1_, INT32_C(948801832), &kf->status, ARM_SEA_Q_STATUS_STATE);
+    kf->x[2] = arm_sea_q_sat_(d2_, INT32_C(686591527), &kf->status, ARM_SEA_Q_STATUS_STATE);
+    kf->x[3] = arm_sea_q_sat_(d3_, INT32_C(729473429), &kf->status, ARM_SEA_Q_STATUS_STATE);
+    kf->x[4] = arm_sea_q_sat_(d4_, INT32_C(820067696), &kf->status, ARM_SEA_Q_STATUS_STATE);
     return kf->x[4];  /* a random walk predicts itself: x[k+1|k] = x[k|k] */
 }
 
@@ -419,11 +415,11 @@ ARM_SEA_Q_INLINE int32_t arm_sea_kfq_step(arm_sea_kfq_t *kf, int32_t tau_m, int3
  * (ARM_SEA_Q_STATUS_STATE); the estimate in ARM_SEA_Q_EST_LSB, saturated at
  * ARM_SEA_Q_EST_MAX. Rows as the Kalman filter's, on the deviations from rest
  * xi - rest y (so rounding a coefficient cannot move a filter's DC gain):
- *   xi[0] theta_m: counts / 2^10, |xi| <= 1073741823, rest 1024 y
- *   xi[1] theta_m': counts / 2^3, |xi| <= 777626745, rest 0 y
+ *   xi[0] theta_m: counts / 2^9, |xi| <= 1073741823, rest 512 y
+ *   xi[1] theta_m': counts / 2^2, |xi| <= 777626745, rest 0 y
  *   xi[2] theta_l: counts / 2^10, |xi| <= 1073741823, rest 1024 y
  *   xi[3] theta_l': counts / 2^3, |xi| <= 777626745, rest 0 y
- * 0 int32 and 5 int64 accumulators (the largest 2^39.9), 21 int64 additions,
+ * 0 int32 and 5 int64 accumulators (the largest 2^40.0), 22 int64 additions,
  * 14 two-product and 0 one-product terms a step. A sample beyond its accepted counts leaves
  * the filters as they are and returns the last estimate (ARM_SEA_Q_STATUS_RANGE). */
 typedef struct {
@@ -453,7 +449,7 @@ ARM_SEA_Q_INLINE void arm_sea_efoq_init_from(arm_sea_efoq_t *efo, int32_t theta_
         efo->status = ARM_SEA_Q_STATUS_RANGE;
         return;
     }
-    efo->xi[0] = theta_m * INT32_C(1024);
+    efo->xi[0] = theta_m * INT32_C(512);
     efo->xi[2] = theta_l * INT32_C(1024);
     {
         const int32_t x0_ = 0;
@@ -479,27 +475,28 @@ ARM_SEA_Q_INLINE void arm_sea_efoq_init_from(arm_sea_efoq_t *efo, int32_t theta_
         {
 #if ARM_SEA_Q_WIDE_MULTIPLY
             int64_t acc_ = INT64_C(32);
-            acc_ -= ((int64_t)38469 * x0_) >> 12;
-            acc_ -= ((int64_t)34995 * x1_) >> 16;
+            acc_ -= ((int64_t)38469 * x0_) >> 11;
+            acc_ -= ((int64_t)34995 * x1_) >> 15;
             acc_ -= ((int64_t)62616 * x2_) >> 8;
             acc_ -= ((int64_t)36767 * x3_) >> 6;
             acc_ -= ((int64_t)38604 * y0_) >> 2;
             acc_ += ((int64_t)61502 * y1_) >> 1;
             est_ = acc_ >> 6;
 #else
-            int32_t p_ = 0, g4_ = 0, g8_ = 0, g10_ = 0, g14_ = 0, g15_ = 0;
+            int32_t p_ = 0, g1_ = 0, g5_ = 0, g8_ = 0, g10_ = 0, g14_ = 0, g15_ = 0;
             int64_t acc_;
-            p_ -= (int32_t)((38469u * (uint32_t)x0_l_) >> 12);
-            p_ -= (int32_t)34995 * x1_h_ + (int32_t)((34995u * (uint32_t)x1_l_) >> 16);
+            p_ -= (int32_t)((38469u * (uint32_t)x0_l_) >> 11);
+            p_ -= (int32_t)((34995u * (uint32_t)x1_l_) >> 15);
             p_ -= (int32_t)((62616u * (uint32_t)x2_l_) >> 8);
             p_ -= (int32_t)((36767u * (uint32_t)x3_l_) >> 6);
             p_ -= (int32_t)((38604u * (uint32_t)y0_l_) >> 2);
-            g4_ -= (int32_t)38469 * x0_h_;
+            g1_ -= (int32_t)34995 * x1_h_;
+            g5_ -= (int32_t)38469 * x0_h_;
             g8_ -= (int32_t)62616 * x2_h_;
             g10_ -= (int32_t)36767 * x3_h_;
             g14_ -= (int32_t)38604 * y0_h_;
             g15_ += (int32_t)61502 * y1_h_;
-            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8) + (int64_t)(g10_ >> 22) * INT64_C(4294967296) + (int64_t)((uint32_t)g10_ << 10) + (int64_t)(g14_ >> 18) * INT64_C(4294967296) + (int64_t)((uint32_t)g14_ << 14) + (int64_t)(g15_ >> 17) * INT64_C(4294967296) + (int64_t)((uint32_t)g15_ << 15);
+            acc_ = INT64_C(32) + p_ + (int64_t)(g1_ >> 31) * INT64_C(4294967296) + (int64_t)((uint32_t)g1_ << 1) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8) + (int64_t)(g10_ >> 22) * INT64_C(4294967296) + (int64_t)((uint32_t)g10_ << 10) + (int64_t)(g14_ >> 18) * INT64_C(4294967296) + (int64_t)((uint32_t)g14_ << 14) + (int64_t)(g15_ >> 17) * INT64_C(4294967296) + (int64_t)((uint32_t)g15_ << 15);
             acc_ += (int32_t)((61502u * (uint32_t)y1_l_) >> 1);
             est_ = acc_ >> 6;
 #endif
@@ -523,7 +520,7 @@ ARM_SEA_Q_INLINE int32_t arm_sea_efoq_step(arm_sea_efoq_t *efo, int32_t theta_m,
         return efo->estimate;
     }
     {
-        const int32_t x0_ = efo->xi[0] - theta_m * INT32_C(1024);
+        const int32_t x0_ = efo->xi[0] - theta_m * INT32_C(512);
         const int32_t x1_ = efo->xi[1];
         const int32_t x2_ = efo->xi[2] - theta_l * INT32_C(1024);
         const int32_t x3_ = efo->xi[3];
@@ -546,27 +543,28 @@ ARM_SEA_Q_INLINE int32_t arm_sea_efoq_step(arm_sea_efoq_t *efo, int32_t theta_m,
         {
 #if ARM_SEA_Q_WIDE_MULTIPLY
             int64_t acc_ = INT64_C(32);
-            acc_ -= ((int64_t)38469 * x0_) >> 12;
-            acc_ -= ((int64_t)34995 * x1_) >> 16;
+            acc_ -= ((int64_t)38469 * x0_) >> 11;
+            acc_ -= ((int64_t)34995 * x1_) >> 15;
             acc_ -= ((int64_t)62616 * x2_) >> 8;
             acc_ -= ((int64_t)36767 * x3_) >> 6;
             acc_ -= ((int64_t)38604 * y0_) >> 2;
             acc_ += ((int64_t)61502 * y1_) >> 1;
             est_ = acc_ >> 6;
 #else
-            int32_t p_ = 0, g4_ = 0, g8_ = 0, g10_ = 0, g14_ = 0, g15_ = 0;
+            int32_t p_ = 0, g1_ = 0, g5_ = 0, g8_ = 0, g10_ = 0, g14_ = 0, g15_ = 0;
             int64_t acc_;
-            p_ -= (int32_t)((38469u * (uint32_t)x0_l_) >> 12);
-            p_ -= (int32_t)34995 * x1_h_ + (int32_t)((34995u * (uint32_t)x1_l_) >> 16);
+            p_ -= (int32_t)((38469u * (uint32_t)x0_l_) >> 11);
+            p_ -= (int32_t)((34995u * (uint32_t)x1_l_) >> 15);
             p_ -= (int32_t)((62616u * (uint32_t)x2_l_) >> 8);
             p_ -= (int32_t)((36767u * (uint32_t)x3_l_) >> 6);
             p_ -= (int32_t)((38604u * (uint32_t)y0_l_) >> 2);
-            g4_ -= (int32_t)38469 * x0_h_;
+            g1_ -= (int32_t)34995 * x1_h_;
+            g5_ -= (int32_t)38469 * x0_h_;
             g8_ -= (int32_t)62616 * x2_h_;
             g10_ -= (int32_t)36767 * x3_h_;
             g14_ -= (int32_t)38604 * y0_h_;
             g15_ += (int32_t)61502 * y1_h_;
-            acc_ = INT64_C(32) + p_ + (int64_t)(g4_ >> 28) * INT64_C(4294967296) + (int64_t)((uint32_t)g4_ << 4) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8) + (int64_t)(g10_ >> 22) * INT64_C(4294967296) + (int64_t)((uint32_t)g10_ << 10) + (int64_t)(g14_ >> 18) * INT64_C(4294967296) + (int64_t)((uint32_t)g14_ << 14) + (int64_t)(g15_ >> 17) * INT64_C(4294967296) + (int64_t)((uint32_t)g15_ << 15);
+            acc_ = INT64_C(32) + p_ + (int64_t)(g1_ >> 31) * INT64_C(4294967296) + (int64_t)((uint32_t)g1_ << 1) + (int64_t)(g5_ >> 27) * INT64_C(4294967296) + (int64_t)((uint32_t)g5_ << 5) + (int64_t)(g8_ >> 24) * INT64_C(4294967296) + (int64_t)((uint32_t)g8_ << 8) + (int64_t)(g10_ >> 22) * INT64_C(4294967296) + (int64_t)((uint32_t)g10_ << 10) + (int64_t)(g14_ >> 18) * INT64_C(4294967296) + (int64_t)((uint32_t)g14_ << 14) + (int64_t)(g15_ >> 17) * INT64_C(4294967296) + (int64_t)((uint32_t)g15_ << 15);
             acc_ += (int32_t)((61502u * (uint32_t)y1_l_) >> 1);
             est_ = acc_ >> 6;
 #endif
