@@ -225,14 +225,11 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
 
 
 def _start(d):
-    """The operating point's state (the origin without one) and its holding inputs."""
-    from .plant import _holding_value
+    """The operating point's augmented state at rest and its holding inputs."""
+    from .plant import operating_state
 
-    point = {str(k): float(v) for k, v in d.operating_point.items()}
-    q = [point.get(c.name, 0.0) for c in d.independent_coordinates]
-    x0 = np.concatenate([q, np.zeros(len(q)), np.zeros(len(d.estimated))])
-    held = {name: _holding_value(v, d) for name, v in d.holding.items()}
-    return x0, np.array([held.get(name, 0.0) for name in d.inputs])
+    x, u = operating_state(d)
+    return np.concatenate([x, np.zeros(len(d.estimated))]), u
 
 
 def _evaluate(expression, x, u, x0, u0) -> np.ndarray:

@@ -66,7 +66,7 @@ from .lti import recurse
 from .model import Model
 from .observers import Designs, zoh
 
-__all__ = ["SampledPlant", "NonlinearPlant", "nonlinear_plant", "sample_by_steps",
+__all__ = ["SampledPlant", "NonlinearPlant", "nonlinear_plant", "operating_state", "sample_by_steps",
            "plant_io", "measurement_matrix", "sensor_steps", "quantise",
            "plant_discretisation", "FORCE_HOLDS", "Discretisation", "sample_states",
            "simulate_log"]
@@ -213,14 +213,21 @@ def nonlinear_plant(derivation, observer_model: Model) -> NonlinearPlant:
     f = ca.Function("f", [x, u], [dynamics(x, u, values)])
     h_sym = numeric.signals(d, observer_model.outputs)
     h = ca.Function("h", [x], [h_sym(x, values)])
-    point = {str(k): float(v) for k, v in d.operating_point.items()}
-    q = [point.get(c.name, 0.0) for c in d.independent_coordinates]
-    initial = np.concatenate([q, np.zeros(len(q))])
-    held = {name: _holding_value(v, d) for name, v in d.holding.items()}
-    holding = np.array([held.get(name, 0.0) for name in d.inputs])
+    initial, holding = operating_state(d)
     plant = NonlinearPlant(linear, f, h, initial, holding, np.zeros(len(observer_model.outputs)),
                            len(d.estimated))
     return replace(plant, offset=plant.measure(initial)[0])
+
+
+def operating_state(d) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, u)``: the plant state ``[q; q']`` at rest at the derivation's operating
+    point (the origin without one) and the known inputs that hold it, at the
+    topology's parameter values."""
+    point = {str(k): float(v) for k, v in d.operating_point.items()}
+    q = [point.get(c.name, 0.0) for c in d.independent_coordinates]
+    held = {name: _holding_value(v, d) for name, v in d.holding.items()}
+    return (np.concatenate([q, np.zeros(len(q))]),
+            np.array([held.get(name, 0.0) for name in d.inputs]))
 
 
 def _holding_value(value, d) -> float:
