@@ -186,6 +186,7 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
         fast for the sample rate.
     """
     from . import numeric
+    from .instructions import unsupported
     from .observers import _covariances, van_loan
 
     d = derivation
@@ -219,6 +220,10 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     Qd = van_loan(A0, W, T)
     P0 = _steady_covariance(F0, H0, Qd, R, model.outputs)
     predict, update, step = _functions(x, u, phi, F, y, H, Qd, R, n, len(d.estimated))
+    missing = unsupported(predict) | unsupported(update)
+    if missing:
+        raise NoEKF(f"the model's equations use CasADi operations {sorted(missing)} that the "
+                    "generated code cannot spell")
     return EKFDesign(T, substeps, tuple(d.states), tuple(d.state_units), tuple(d.inputs),
                      tuple(d.outputs), tuple(d.estimated), x0, u0, y0, P0, F0, H0, Qd, R,
                      fastest_hz, predict, update, step)

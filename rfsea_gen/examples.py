@@ -9,7 +9,7 @@ and the text is validated by :mod:`rfsea_gen.topology`, like any topology file.
 
 >>> from rfsea_gen import examples
 >>> examples.names()                               # doctest: +SKIP
-('fsea', 'rfsea', 'rfsea_twomass')
+('arm_sea', 'fsea', 'rfsea', 'rfsea_twomass')
 >>> text = examples.scaffold("my_sea", examples.default())
 """
 

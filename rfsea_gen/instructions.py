@@ -27,7 +27,7 @@ import casadi as ca
 
 from .printing import literal, literal_single
 
-__all__ = ["programme", "UNARY", "BINARY", "UnsupportedOperation"]
+__all__ = ["programme", "unsupported", "UNARY", "BINARY", "UnsupportedOperation"]
 
 #: unary operations, by CasADi's code, and their names in the programme
 UNARY = {ca.OP_ASSIGN: "assign", ca.OP_NEG: "neg", ca.OP_EXP: "exp", ca.OP_LOG: "log",
@@ -43,6 +43,16 @@ BINARY = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div"
 
 class UnsupportedOperation(ValueError):
     """An operation the generated code has no spelling for."""
+
+
+_STRUCTURAL = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
+
+
+def unsupported(function: ca.Function) -> set:
+    """The CasADi operation codes of an ``SX`` function that :func:`programme` cannot
+    spell (empty when it can print every instruction)."""
+    return {function.instruction_id(k) for k in range(function.n_instructions())} \
+        - _STRUCTURAL - set(UNARY) - set(BINARY)
 
 
 def programme(function: ca.Function) -> dict:
