@@ -73,6 +73,8 @@ def context(designs: Designs, derivation, controller=None, integer=None) -> dict
         "linear": derivation.linear,
         # "linear, exact" or "nonlinear, linearised about ..." (and what holds it)
         "linearisation": comment_text(_model_text(derivation)),
+        # the point the linear observers work about: None at the origin
+        "point": _point_context(derivation),
         "sample_time": literal(kf.sample_time),
         "sample_rate_hz": literal(1.0 / kf.sample_time),
         "bound_margin": f"{BOUND_MARGIN:g}",
@@ -155,6 +157,22 @@ def _model_text(derivation) -> str:
     if derivation.operating_point:
         text += "; states, inputs and measurements are deviations from that point"
     return text
+
+
+def _point_context(derivation) -> dict | None:
+    """The operating point's samples and holding inputs, printed (None without an
+    ``[model] operating_point``): the linear observers read deviations from them."""
+    if not derivation.operating_point:
+        return None
+    from . import numeric
+    from .plant import operating_state
+
+    x, u = operating_state(derivation)
+    values = [p.value for p in derivation.topology.parameters]
+    augmented = np.concatenate([x, np.zeros(len(derivation.estimated))])
+    y = np.asarray(numeric.outputs(derivation)(augmented, values), dtype=float).ravel()
+    return {"outputs": [{"name": n, "value": _both(v)} for n, v in zip(derivation.outputs, y)],
+            "inputs": [{"name": n, "value": _both(v)} for n, v in zip(derivation.inputs, u)]}
 
 
 def _efo_context(designs: Designs, steps) -> dict | None:

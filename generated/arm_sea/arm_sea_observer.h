@@ -145,6 +145,12 @@ typedef ARM_SEA_REAL arm_sea_real;
 #define ARM_SEA_STATUS_INPUT 2u
 #define ARM_SEA_STATUS_RANGE 4u
 #define ARM_SEA_STATUS_STATE 8u
+/* The operating point the Kalman filter and the EFO are linearised about:
+ * they read the samples less Y0 and the inputs less U0 (the holding inputs),
+ * and their estimate is the force's deviation from the point (zero there). */
+#define ARM_SEA_Y0_THETA_M ARM_SEA_LIT(0.0, 0.0)
+#define ARM_SEA_Y0_THETA_L ARM_SEA_LIT(0.0, 0.0)
+#define ARM_SEA_U0_TAU_M ARM_SEA_LIT(0.0, 0.0)
 
 /* Kalman filter. Between calls x holds x[k|k-1]; after update, x[k|k]. */
 typedef struct {

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-__all__ = ["TS", "STATES", "INPUTS", "MEASURED", "ESTIMATED", "AD", "BD", "C", "L", "EFO_AF", "EFO_BF", "EFO_G", "EFO_H", "LIMITS", "KF_REST", "KF_BOUND", "EFO_REST", "EFO_STATIC", "EFO_BOUND", "EKF_STATES", "EKF_SUBSTEPS", "EKF_X0", "EKF_U0", "EKF_P0", "EKF_QD", "EKF_R", "EKF_BOUND", "STATUS_MEASUREMENT", "STATUS_INPUT", "STATUS_RANGE", "STATUS_STATE", "OBSERVERS", "OMITTED", "KalmanFilter", "ExternalForceObserver", "ExtendedKalmanFilter", "estimate"]
+__all__ = ["TS", "STATES", "INPUTS", "MEASURED", "ESTIMATED", "AD", "BD", "C", "L", "EFO_AF", "EFO_BF", "EFO_G", "EFO_H", "LIMITS", "KF_REST", "KF_BOUND", "Y0", "U0", "EFO_REST", "EFO_STATIC", "EFO_BOUND", "EKF_STATES", "EKF_SUBSTEPS", "EKF_X0", "EKF_U0", "EKF_P0", "EKF_QD", "EKF_R", "EKF_BOUND", "STATUS_MEASUREMENT", "STATUS_INPUT", "STATUS_RANGE", "STATUS_STATE", "OBSERVERS", "OMITTED", "KalmanFilter", "ExternalForceObserver", "ExtendedKalmanFilter", "estimate"]
 
 TS = 0.001
 STATES = ("theta_m", "theta_l", "theta_m_dot", "theta_l_dot", "tau_ext", )
@@ -58,6 +58,10 @@ STATUS_RANGE = 4
 STATUS_STATE = 8
 #: the largest |sample| each sensor reports, in MEASURED order
 LIMITS = np.array([823549.6645826427, 51471.85403641517, ])
+#: the operating point the KalmanFilter and the EFO are linearised about: they
+#: read the samples less Y0 (MEASURED order) and the inputs less U0 (INPUTS order)
+Y0 = np.array([0.0, 0.0, ])
+U0 = np.array([0.0, ])
 
 AD = np.array([
     [0.9982058801373258, 0.08970576343485398, 0.0008497065667353829, 3.071814744869894e-05, 3.9024610409229663e-08],
