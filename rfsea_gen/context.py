@@ -235,6 +235,7 @@ def _ekf_context(designs: Designs, derivation) -> dict | None:
     if e is None:
         return None
     bound = ekf_bounds(designs)
+    pairs = packed_pairs(e.n)
     predict, update = programme(e.predict), programme(e.update)
     inline = {"input", "output", "const", "assign", "neg", "sq", "twice", "inv", "sign",
               "add", "sub", "mul", "div", "fmin", "fmax"}
@@ -245,7 +246,7 @@ def _ekf_context(designs: Designs, derivation) -> dict | None:
     held = ", ".join(f"{name} = {v:.6g} {comment_text(designs.model.units.get(name, ''))}"
                      for name, v in zip(e.inputs, e.u0) if v)
     return {
-        "n": e.n, "n_packed": len(packed_pairs(e.n)), "substeps": e.substeps,
+        "n": e.n, "n_packed": len(pairs), "substeps": e.substeps,
         "fastest_hz": literal(e.fastest_hz), "estimate_state": e.estimate_index,
         "states": [{"name": s, "index": i, "unit": u}
                    for i, (s, u) in enumerate(zip(e.states, units))],
@@ -254,9 +255,11 @@ def _ekf_context(designs: Designs, derivation) -> dict | None:
         "P0": [_both(v) for v in pack(e.P0)],
         "P0_matrix": matrix_literals(e.P0), "Qd": matrix_literals(e.Qd), "R": matrix_literals(e.R),
         "bound": [_both(b) for b in bound], "bound_square": [_both(b * b) for b in bound],
+        # each stored covariance entry, with the stored indices of its variances
         "packed": [{"index": k, "row": i, "col": j, "diagonal": i == j,
+                    "ii": pairs.index((i, i)), "jj": pairs.index((j, j)),
                     "bound_square": _both(bound[i] * bound[i])}
-                   for k, (i, j) in enumerate(packed_pairs(e.n))],
+                   for k, (i, j) in enumerate(pairs)],
         "predict_programme": predict, "update_programme": update, "functions": used,
         "binary": sorted(set(BINARY.values()) & set(used)),
         "operations": predict["operations"] + update["operations"],

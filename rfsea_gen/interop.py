@@ -169,7 +169,7 @@ def _ekf(e, nums) -> dict:
     instructions are the context's)."""
     return {
         "sample_time": nums("ekf.sample_time", e.sample_time),
-        "method": "rk4", "substeps": e.substeps,
+        "substeps": e.substeps,
         "states": list(e.states), "state_units": list(e.state_units),
         "x0": nums("ekf.x0", e.x0), "u0": nums("ekf.u0", e.u0), "y0": nums("ekf.y0", e.y0),
         "P0": nums("ekf.P0", e.P0), "F0": nums("ekf.F0", e.F0), "H0": nums("ekf.H0", e.H0),

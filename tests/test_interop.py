@@ -72,8 +72,9 @@ def test_numbers_are_json_numbers(exported):
     for where, value in _leaves({k: v for k, v in doc.items() if k != "context"}):
         if set(where.replace("[", ".").split(".")) & NOT_NUMBERS:
             continue
-        if value is None:  # "control": null for a topology without a controller
-            assert where == ".control" and act.controller is None
+        if value is None:  # "control": null without a controller, "ekf" for a linear model
+            assert (where == ".control" and act.controller is None) or (
+                where == ".ekf" and act.observers.ekf is None), where
             continue
         assert isinstance(value, numbers.Real) and not isinstance(value, bool), where
         count += 1

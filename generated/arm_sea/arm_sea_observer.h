@@ -643,9 +643,36 @@ ARM_SEA_INLINE void arm_sea_ekf_init(arm_sea_ekf_t *ekf)
 }
 
 /* Correct with the samples y[k], one scalar at a time in Joseph form; returns
- * the estimate of tau_ext at k. Rejected samples skip the correction. */
+ * the estimate of tau_ext at k. Rejected samples skip the correction; a
+ * state or covariance out of its bounds (corrupted memory) restarts the
+ * filter first, with ARM_SEA_STATUS_STATE. */
 ARM_SEA_INLINE arm_sea_real arm_sea_ekf_update(arm_sea_ekf_t *ekf, arm_sea_real theta_m, arm_sea_real theta_l)
 {
+    /* a state or covariance corrupted since the last predict: restart first */
+    if (!(ekf->x[0] * ekf->x[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
+              && ekf->x[1] * ekf->x[1] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
+              && ekf->x[2] * ekf->x[2] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
+              && ekf->x[3] * ekf->x[3] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
+              && ekf->x[4] * ekf->x[4] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20)
+              && ekf->P[0] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
+              && ekf->P[1] * ekf->P[1] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[0] * ekf->P[5]
+              && ekf->P[2] * ekf->P[2] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[0] * ekf->P[9]
+              && ekf->P[3] * ekf->P[3] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[0] * ekf->P[12]
+              && ekf->P[4] * ekf->P[4] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[0] * ekf->P[14]
+              && ekf->P[5] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[5] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
+              && ekf->P[6] * ekf->P[6] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[5] * ekf->P[9]
+              && ekf->P[7] * ekf->P[7] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[5] * ekf->P[12]
+              && ekf->P[8] * ekf->P[8] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[5] * ekf->P[14]
+              && ekf->P[9] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[9] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
+              && ekf->P[10] * ekf->P[10] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[9] * ekf->P[12]
+              && ekf->P[11] * ekf->P[11] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[9] * ekf->P[14]
+              && ekf->P[12] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[12] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
+              && ekf->P[13] * ekf->P[13] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[12] * ekf->P[14]
+              && ekf->P[14] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[14] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20))) {
+        const uint_least8_t status_ = ekf->status | ARM_SEA_STATUS_STATE;
+        arm_sea_ekf_init(ekf);
+        ekf->status = status_;
+    }
     if (!(theta_m <= ARM_SEA_LIMIT_THETA_M && theta_m >= -ARM_SEA_LIMIT_THETA_M && theta_l <= ARM_SEA_LIMIT_THETA_L && theta_l >= -ARM_SEA_LIMIT_THETA_L)) {
         ekf->status |= (ARM_SEA_FINITE(theta_m) && ARM_SEA_FINITE(theta_l)) ? ARM_SEA_STATUS_RANGE : ARM_SEA_STATUS_MEASUREMENT;
         return ekf->x[4];
@@ -1028,7 +1055,8 @@ ARM_SEA_INLINE arm_sea_real arm_sea_ekf_update(arm_sea_ekf_t *ekf, arm_sea_real 
 }
 
 /* Propagate to k+1 with the input held over the sample (RK4 and F P F' + Qd).
- * A state out of its bounds or a covariance that is not positive and finite
+ * A new state out of its bounds, a variance not in (0, bound^2] or a
+ * covariance beyond twice the geometric mean of its variances (or any NaN)
  * restarts the filter (arm_sea_ekf_init) with ARM_SEA_STATUS_STATE. */
 ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
 {
@@ -1955,19 +1983,19 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
               && xn_[3] * xn_[3] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
               && xn_[4] * xn_[4] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20)
               && Pn_[0] > ARM_SEA_LIT(0.0, 0.0) && Pn_[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
-              && ARM_SEA_FINITE(Pn_[1])
-              && ARM_SEA_FINITE(Pn_[2])
-              && ARM_SEA_FINITE(Pn_[3])
-              && ARM_SEA_FINITE(Pn_[4])
+              && Pn_[1] * Pn_[1] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[0] * Pn_[5]
+              && Pn_[2] * Pn_[2] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[0] * Pn_[9]
+              && Pn_[3] * Pn_[3] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[0] * Pn_[12]
+              && Pn_[4] * Pn_[4] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[0] * Pn_[14]
               && Pn_[5] > ARM_SEA_LIT(0.0, 0.0) && Pn_[5] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
-              && ARM_SEA_FINITE(Pn_[6])
-              && ARM_SEA_FINITE(Pn_[7])
-              && ARM_SEA_FINITE(Pn_[8])
+              && Pn_[6] * Pn_[6] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[5] * Pn_[9]
+              && Pn_[7] * Pn_[7] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[5] * Pn_[12]
+              && Pn_[8] * Pn_[8] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[5] * Pn_[14]
               && Pn_[9] > ARM_SEA_LIT(0.0, 0.0) && Pn_[9] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
-              && ARM_SEA_FINITE(Pn_[10])
-              && ARM_SEA_FINITE(Pn_[11])
+              && Pn_[10] * Pn_[10] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[9] * Pn_[12]
+              && Pn_[11] * Pn_[11] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[9] * Pn_[14]
               && Pn_[12] > ARM_SEA_LIT(0.0, 0.0) && Pn_[12] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
-              && ARM_SEA_FINITE(Pn_[13])
+              && Pn_[13] * Pn_[13] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[12] * Pn_[14]
               && Pn_[14] > ARM_SEA_LIT(0.0, 0.0) && Pn_[14] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20))) {
             const uint_least8_t status_ = ekf->status | ARM_SEA_STATUS_STATE;
             arm_sea_ekf_init(ekf);

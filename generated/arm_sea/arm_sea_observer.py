@@ -274,6 +274,8 @@ _EKF_P0 = [2.3933258823532785e-08, 1.0131042869676115e-11, 1.1976337421039225e-0
 _EKF_BOUND = EKF_BOUND.tolist()
 #: (row, column) of each stored covariance entry: the upper triangle, row by row
 _EKF_PAIRS = [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (1, 1), (1, 2), (1, 3), (1, 4), (2, 2), (2, 3), (2, 4), (3, 3), (3, 4), (4, 4), ]
+#: the stored index of each variance P[i, i]
+_EKF_DIAGONAL = [0, 5, 9, 12, 14, ]
 
 
 def _ekf_predict(x, P, u):
@@ -1444,11 +1446,13 @@ def _ekf_update(x, P, y):
 
 def _ekf_within(x, P):
     """Every state within its bound about the start, every variance positive and
-    within its state's bound squared, every covariance finite."""
-    if not all(abs(v - s) <= b for v, s, b in zip(x, _EKF_X0, _EKF_BOUND)):
+    within its state's bound squared, every covariance within twice the
+    geometric mean of its variances (False for NaN)."""
+    if len(x) != 5 or not all(abs(v - s) <= b for v, s, b in zip(x, _EKF_X0, _EKF_BOUND)):
         return False
-    return all((0.0 < v <= _EKF_BOUND[i] ** 2) if i == j else math.isfinite(v)
-               for v, (i, j) in zip(P, _EKF_PAIRS))
+    return all((0.0 < P[k] <= _EKF_BOUND[i] ** 2) if i == j else
+               P[k] * P[k] <= 4.0 * P[_EKF_DIAGONAL[i]] * P[_EKF_DIAGONAL[j]]
+               for k, (i, j) in enumerate(_EKF_PAIRS))
 
 
 class ExtendedKalmanFilter:
@@ -1473,7 +1477,12 @@ class ExtendedKalmanFilter:
         return P
 
     def update(self, theta_m, theta_l):
-        """Correct with the samples at k; returns the estimate of tau_ext at k."""
+        """Correct with the samples at k; returns the estimate of tau_ext at k
+        (restarting first, with STATUS_STATE, from a state or covariance out of bounds)."""
+        if not _ekf_within(self.x, self._P):   # corrupted since the last predict
+            status = self.status | STATUS_STATE
+            self.reset()
+            self.status = status
         y = [theta_m, theta_l]
         flag = _rejected(y)
         if flag:
