@@ -187,13 +187,18 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     """
     from . import numeric
     from .instructions import unsupported
+    from .model import massless_coordinates
     from .observers import _covariances, van_loan
 
     d = derivation
-    try:
-        dynamics = numeric.dynamics(d)
-    except ValueError as err:
-        raise NoEKF(f"the extended Kalman filter integrates every coordinate: {err}") from None
+    massless = massless_coordinates(d)
+    if massless:
+        names = ", ".join(d.independent_coordinates[i].name for i in massless)
+        have = "has" if len(massless) == 1 else "have"
+        raise NoEKF(f"({names}) {have} no inertia, so the full equations give no acceleration "
+                    "for the extended Kalman filter to integrate (the Kalman filter and the EFO "
+                    "condense it); give it a mass to have an EKF")
+    dynamics = numeric.dynamics(d)
     T = spec.sample_time
     values = [p.value for p in d.topology.parameters]
     n, m = len(d.states), len(d.inputs)

@@ -374,7 +374,7 @@ def _generated_module(path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kind, text, said", [
-    ("massless", pendulum_sea(massless=True, name="massless_pendulum"), "(q_h) have no inertia"),
+    ("massless", pendulum_sea(massless=True, name="massless_pendulum"), "(q_h) has no inertia"),
     ("fast", pendulum_sea(J_m=1.0e-7, name="fast_pendulum"),
      f"Runge-Kutta sub-steps per sample of 0.001 s (at most {MAX_SUBSTEPS})"),
 ])

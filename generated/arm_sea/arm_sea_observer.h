@@ -63,9 +63,10 @@
  * Verified with cc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror -Wshadow
  * -Wconversion -Wdouble-promotion, as C and as C++ (with ASan and UBSan too),
  * and for Cortex-M4F with arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb
- * -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os (float: no double-precision or libm
- * calls). Never build it with -ffast-math: the non-finite test relies on
- * IEEE arithmetic.
+ * -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os (float: no double-precision calls;
+ * the EKF calls the float libm functions cosf, sinf, tanhf, so link with -lm).
+ * Never build it with -ffast-math: the non-finite test relies on IEEE
+ * arithmetic.
  *
  * Portability: C99 and C++ (ARM_SEA_INLINE is static inline), and C90
  * compilers such as Keil ARMCC 5 (ARM_SEA_INLINE falls back to static

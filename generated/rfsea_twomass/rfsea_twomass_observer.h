@@ -55,8 +55,9 @@
  * -Wconversion -Wdouble-promotion, as C and as C++ (with ASan and UBSan too),
  * and for Cortex-M4F with arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb
  * -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os (float: no double-precision or libm
- * calls). Never build it with -ffast-math: the non-finite test relies on
- * IEEE arithmetic.
+ * calls).
+ * Never build it with -ffast-math: the non-finite test relies on IEEE
+ * arithmetic.
  *
  * Portability: C99 and C++ (RFSEA_TWOMASS_INLINE is static inline), and C90
  * compilers such as Keil ARMCC 5 (RFSEA_TWOMASS_INLINE falls back to static
