@@ -404,7 +404,8 @@ def _m4_condition_free(m):
             stem = m[:-len(c)]
             if stem in _M4_ALU or stem.rstrip("s") in _M4_ALU or _SINGLE_LOAD.match(stem) \
                     or _SINGLE_STORE.match(stem) or stem in _M4_FP_ONE | _M4_FP_THREE \
-                    or stem in ("mla", "mls", "ldrd", "strd", "bx", "bl", "blx", "pop", "push"):
+                    or stem in ("mla", "mls", "ldrd", "strd", "bx", "bl", "blx", "pop", "push",
+                                "vldr", "vstr"):
                 return stem
     return m
 
