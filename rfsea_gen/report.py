@@ -288,7 +288,7 @@ def _simulation_section(act, figures) -> Section:
     unit = act.topology.unit_text(act.model.estimated[0])
     ekf = first.ekf is not None
     s.table(["case"] + _estimate_columns(unit, " RMS", present) + [f"EKF RMS [{unit}]"] * ekf,
-            [(c, *_estimate_cells(r.rms), *[f"{r.ekf_rms:.3f}"] * ekf)
+            [(c, *_estimate_cells(r.rms), *([f"{r.ekf_rms:.3f}"] if ekf else []))
              for c, r in results.items()])
     for c, r in results.items():
         if r.swing:

@@ -170,6 +170,8 @@ TEMPLATE_NAMES = _words("""
     STATUS_RANGE STATUS_STATE TS ValueError abs all any ctl d efo estimate estimate_k
     flag gains inputs kf len logs max measured np range ref self status tau u v x xi y zc
     zi zip INT32_C INT64_C int32_t int64_t uint32_t uint_least8_t
+    ArithmeticError EKF_BOUND EKF_P0 EKF_QD EKF_R EKF_STATES EKF_SUBSTEPS EKF_U0 EKF_X0
+    ExtendedKalmanFilter P U0 Y0 ekf enumerate list math property
 """)
 
 #: Names the generator itself uses (expressions, the Laplace variable, the
@@ -195,13 +197,17 @@ PREFIXED = _words("""
     kfq_init kfq_init_from kfq_step kfq_t efoq_init efoq_init_from efoq_step efoq_t
     OBSERVER_Q_H Q_EST_LSB Q_EST_MAX Q_INLINE
     Q_N_STATES Q_STATUS_INPUT Q_STATUS_RANGE Q_STATUS_STATE Q_WIDE_MULTIPLY
+    ekf_init ekf_predict ekf_step ekf_t ekf_update EKF_N_COVARIANCE EKF_N_STATES
 """)
 
 #: Macro families ``<NAME>_<FAMILY><DECLARED NAME, UPPER-CASED>``: the state
-#: indices (X_THETA_M, X_THETA_M_DOT), the sensor limits (LIMIT_THETA_M) and
-#: the integer header's scales (Q_Y_LSB_THETA_M, Q_U_MAX_TAU_M, ...).
+#: indices (X_THETA_M, X_THETA_M_DOT), the sensor limits (LIMIT_THETA_M), the
+#: integer header's scales (Q_Y_LSB_THETA_M, Q_U_MAX_TAU_M, ...), and for a
+#: nonlinear model the extended Kalman filter's state indices
+#: (EKF_X_THETA_M) and its start (U0_TAU_M, Y0_THETA_M: the holding inputs
+#: and the samples at the operating point).
 PREFIXED_FAMILIES = ("X_", "LIMIT_", "Q_U_LSB_", "Q_U_MAX_", "Q_Y_LSB_", "Q_Y_MAX_",
-                     "Q_X_LSB_")
+                     "Q_X_LSB_", "EKF_X_", "U0_", "Y0_")
 
 _REASONS = (
     (C_KEYWORDS, "a keyword or reserved name of C or C++"),

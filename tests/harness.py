@@ -47,6 +47,10 @@ DERIVE = ROOT / "derive"
 FRESH = ROOT / "tests" / "data" / "topologies"
 GENERATED = ROOT / "generated"
 SHIPPED = sorted(p.stem for p in DERIVE.glob("*.toml"))
+#: the shipped topologies of Park, Paine & Oh's paper (the RFSEA and its FSEA
+#: variant): tests of the paper's facts (its coordinates x_s, x_l, its cases
+#: with the rfsea as plant) run on these; every other test runs on SHIPPED
+PAPER = ("fsea", "rfsea", "rfsea_twomass")
 
 # host builds of a header: zero warnings, as C99 and as C++11
 WARNINGS = ["-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wshadow", "-Wconversion",
@@ -494,3 +498,5 @@ def integrated_run(designs, plant, duration, torque, force):
 __all__ += ["integrated_run"]
 
 __all__ += ["FRESH"]
+
+__all__ += ["PAPER"]

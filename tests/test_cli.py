@@ -56,7 +56,7 @@ def test_bad_param_override(capsys, bad):
 
 
 @pytest.mark.parametrize("name", SHIPPED)
-def test_tf_json_poles_match_state_space(capsys, name):
+def test_tf_json_poles_match_state_space(capsys, shipped_actuator, name):
     tf = _json(capsys, ["tf", str(DERIVE / f"{name}.toml"), "--json"])
     ss = _json(capsys, ["ss", str(DERIVE / f"{name}.toml"), "--json"])
     poles = [complex(*p) for p in tf["poles"]]
@@ -64,7 +64,9 @@ def test_tf_json_poles_match_state_space(capsys, name):
     eig = np.linalg.eigvals(np.array(ss["A"])[: 2 * n, : 2 * n])
     np.testing.assert_allclose(sorted(poles, key=lambda z: (z.real, z.imag)),
                                sorted(eig, key=lambda z: (z.real, z.imag)), rtol=1e-6, atol=1e-9)
-    assert tf["outputs"] == ["theta_m", "x_s", "x_l"] or name == "fsea"
+    # a transfer to every coordinate, in the file's order
+    coordinates = [c.name for c in shipped_actuator(name).topology.coordinates]
+    assert tf["outputs"] == coordinates
 
 
 @pytest.mark.parametrize("flag", [[], ["--latex"]])

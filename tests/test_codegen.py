@@ -162,6 +162,18 @@ class Topology:
         self._binaries = {}
 
     @cached_property
+    def ctl_module(self):
+        """The generated controller module, None for a topology without a controller."""
+        if self.actuator.controller is None:
+            return None
+        return generated_module(self.name, "control")
+
+    @cached_property
+    def parts(self):
+        """The filters of a fault run (see ``_parts``)."""
+        return _parts(self.ctl_module)
+
+    @cached_property
     def functions(self):
         return build_functions(self.actuator.derivation, self.actuator.observers)
 
@@ -206,6 +218,8 @@ def topo(request, tmp_path_factory, shipped_actuator, case2):
     for suffix in ("_observer.h", "_observer.py"):
         assert (GENERATED / name / f"{name}{suffix}").is_file(), f"generated/{name} missing"
     act = shipped_actuator(name)
+    # a controller's files exactly when the topology has one
+    assert (GENERATED / name / f"{name}_control.py").is_file() == (act.controller is not None)
     topology = Topology(act, case2(name), tmp_path_factory.mktemp(f"codegen_{name}"))
     assert list(act.model.outputs) == list(topology.module.MEASURED)
     assert list(act.model.inputs) == list(topology.module.INPUTS)
@@ -391,6 +405,16 @@ def _double_renames(p):
     return "".join(f"#define {n} {n}_d\n" for n in names)
 
 
+def _undefine_macros(p):
+    """``#undef`` lines for every macro the header defines (its guard, the real
+    type, the precision's libm functions ...), so that it can be included again
+    in another precision."""
+    header = (GENERATED / p / f"{p}_observer.h").read_text()
+    names = sorted(set(re.findall(rf"^[ \t]*#[ \t]*define[ \t]+({p.upper()}_\w+)", header,
+                                  re.M)))
+    return "".join(f"#undef {n}\n" for n in names)
+
+
 def _long_run_source(harness):
     """Float and double observers side by side for LONG_STEPS steps, cycling over
     a periodic log; per window: max float-double difference (KF, EFO) and the
@@ -407,11 +431,7 @@ static float f_kf(void *kf, const double *row) {{ return {p}_kf_step(({p}_kf_t *
 static float f_efo(void *efo, const double *row) {{ return {p}_efo_step(({p}_efo_t *)efo{args("float", ys)}); }}
 static void f_init(void *kf, void *efo) {{ {p}_kf_init(({p}_kf_t *)kf); {p}_efo_init(({p}_efo_t *)efo); }}
 static size_t f_sizes[2] = {{ sizeof({p}_kf_t), sizeof({p}_efo_t) }};
-#undef {harness.P}_OBSERVER_H
-#undef {harness.P}_REAL_DEFINED
-#undef {harness.P}_REAL
-#undef {harness.P}_LIT
-#define {harness.P}_REAL double
+{_undefine_macros(p)}#define {harness.P}_REAL double
 {renames}#include "{p}_observer.h"
 int main(int argc, char **argv)
 {{
@@ -514,23 +534,37 @@ EXTREMES = {"double": {"huge": np.finfo(np.float64).max, "tiny": 1e-300,
             "float": {"huge": 3e38, "tiny": 1e-38, "denormal": 1e-45}}
 
 
+def _parts(ctl_module):
+    """How many filters a fault run steps: the KF, the split KF, the EFO and,
+    when the topology has one, the controller."""
+    return 3 if ctl_module is None else 4
+
+
 def _fault_harness(harness, ctl_module):
     """Per row [inputs..., measured..., ref, poke]: init (init_from with the first
     row when argv[3] is "from"), then fused KF, split KF, EFO and controller
-    steps; ``poke`` != 0 first overwrites one state of the fused KF, the EFO and
-    the controller with it (a corrupted state). Writes per row the four
-    outputs, the four status words and every state."""
+    steps (``ctl_module`` None: a topology without a controller, whose rows
+    leave ``ref`` unread); ``poke`` != 0 first overwrites one state of the
+    fused KF, the EFO and the controller with it (a corrupted state). Writes
+    per row the outputs, the status words (one of each per filter) and every
+    state."""
     p, P, ins, ys = harness.p, harness.P, harness.inputs, harness.measured
     n_col = len(harness.columns) + 2
-    n_imp, n_loop = len(ctl_module.IMP_A), len(ctl_module.LOOP_A)
-    width = f"(8 + 2 * {P}_N_STATES + {len(ys)} * EFO_ORDER + {n_imp + n_loop})"
+    parts = _parts(ctl_module)
+    n_ctl = 0 if ctl_module is None else len(ctl_module.IMP_A) + len(ctl_module.LOOP_A)
+    width = f"({2 * parts} + 2 * {P}_N_STATES + {len(ys)} * EFO_ORDER + {n_ctl})"
     locals_ = "".join(f"        const {p}_real v_{n} = ({p}_real)row[{i}];\n"
                       for i, n in enumerate(harness.columns))
     args = lambda names: "".join(f", v_{n}" for n in names)  # noqa: E731
+    ctl = ctl_module is not None
+    pick = lambda text: text if ctl else ""  # noqa: E731
+    ctl_states = "" if not ctl else (
+        f"        for (i = 0; i < {len(ctl_module.IMP_A)}; ++i) res[k++] = (double)ctl.zi[i];\n"
+        f"        for (i = 0; i < {len(ctl_module.LOOP_A)}; ++i) res[k++] = (double)ctl.zc[i];")
     return f"""#include <stdio.h>
 #include <string.h>
 #include "{p}_observer.h"
-#include "{p}_control.h"
+{pick(f'#include "{p}_control.h"')}
 #define N_COL {n_col}
 #define EFO_ORDER ((int)(sizeof(((({p}_efo_t *)0)->xi[0])) / sizeof({p}_real)))
 int main(int argc, char **argv)
@@ -539,7 +573,7 @@ int main(int argc, char **argv)
     double row[N_COL], res[{width}];
     {p}_kf_t kf, split;
     {p}_efo_t efo;
-    {p}_ctl_t ctl;
+{pick(f"    {p}_ctl_t ctl;")}
     int first = 1;
     if (argc != 4) return 2;
     in = fopen(argv[1], "rb");
@@ -548,38 +582,37 @@ int main(int argc, char **argv)
     {p}_kf_init(&kf);
     {p}_kf_init(&split);
     {p}_efo_init(&efo);
-    {p}_ctl_init(&ctl, {P}_CTL_IMPEDANCE, {P}_CTL_LOW_M_G, {P}_CTL_LOW_B_G, {P}_CTL_LOW_K_G);
+{pick(f"    {p}_ctl_init(&ctl, {P}_CTL_IMPEDANCE, {P}_CTL_LOW_M_G, {P}_CTL_LOW_B_G, {P}_CTL_LOW_K_G);")}
     while (fread(row, sizeof row[0], N_COL, in) == N_COL) {{
-{locals_}        const {p}_real ref = ({p}_real)row[N_COL - 2];
+{locals_}{pick(f"        const {p}_real ref = ({p}_real)row[N_COL - 2];")}
         const {p}_real poke = ({p}_real)row[N_COL - 1];
-        int i, j, k = 8;
+        int i, j, k = {2 * parts};
         if (first && strcmp(argv[3], "from") == 0) {{
             {p}_kf_init_from(&kf{args(ys)});
             {p}_kf_init_from(&split{args(ys)});
             {p}_efo_init_from(&efo{args(ys)});
-            {p}_ctl_rest_from(&ctl{args(ys)});
+{pick(f"            {p}_ctl_rest_from(&ctl{args(ys)});")}
         }}
         first = 0;
         if (poke != ({p}_real)0) {{
             kf.x[0] = poke;
             efo.xi[0][0] = poke;
-            ctl.zc[0] = poke;
+{pick("            ctl.zc[0] = poke;")}
         }}
         res[0] = (double){p}_kf_step(&kf{args(ins + ys)});
         res[1] = (double){p}_kf_update(&split{args(ys)});
         {p}_kf_predict(&split{args(ins)});
         res[2] = (double){p}_efo_step(&efo{args(ys)});
-        res[3] = (double){p}_ctl_step(&ctl, ref{args(ys)});
-        res[4] = (double)kf.status;
-        res[5] = (double)split.status;
-        res[6] = (double)efo.status;
-        res[7] = (double)ctl.status;
+{pick(f"        res[3] = (double){p}_ctl_step(&ctl, ref{args(ys)});")}
+        res[{parts}] = (double)kf.status;
+        res[{parts + 1}] = (double)split.status;
+        res[{parts + 2}] = (double)efo.status;
+{pick("        res[7] = (double)ctl.status;")}
         for (i = 0; i < {P}_N_STATES; ++i) res[k++] = (double)kf.x[i];
         for (i = 0; i < {P}_N_STATES; ++i) res[k++] = (double)split.x[i];
         for (i = 0; i < {len(ys)}; ++i)
             for (j = 0; j < EFO_ORDER; ++j) res[k++] = (double)efo.xi[i][j];
-        for (i = 0; i < {n_imp}; ++i) res[k++] = (double)ctl.zi[i];
-        for (i = 0; i < {n_loop}; ++i) res[k++] = (double)ctl.zc[i];
+{ctl_states}
         if (fwrite(res, sizeof res[0], (size_t)k, out) != (size_t)k) return 4;
     }}
     fclose(in);
@@ -594,27 +627,42 @@ def _python_faults(module, ctl_module, rows, start):
     n_in, n_y = len(module.INPUTS), len(module.MEASURED)
     kf, split = module.KalmanFilter(), module.KalmanFilter()
     efo = module.ExternalForceObserver()
-    ctl = ctl_module.Controller("impedance", *ctl_module.IMPEDANCES["low"])
+    ctl = None if ctl_module is None else ctl_module.Controller(
+        "impedance", *ctl_module.IMPEDANCES["low"])
+    filters = (kf, split, efo)
     if start == "from":
-        for filt in (kf, split, efo):
+        for filt in filters:
             filt.init_from(*rows[0, n_in:n_in + n_y])
-        ctl.rest_from(*rows[0, n_in:n_in + n_y])
+        if ctl is not None:
+            ctl.rest_from(*rows[0, n_in:n_in + n_y])
     out = []
     for row in rows.tolist():
         u, y, ref, poke = row[:n_in], row[n_in:n_in + n_y], row[-2], row[-1]
         if poke != 0:
-            kf.x[0] = efo.xi[0, 0] = ctl.zc[0] = poke
+            kf.x[0] = efo.xi[0, 0] = poke
+            if ctl is not None:
+                ctl.zc[0] = poke
         res = [kf.step(*u, *y), split.update(*y)]
         split.predict(*u)
-        res += [efo.step(*y), ctl.step(ref, *y), kf.status, split.status, efo.status,
-                ctl.status]
-        out.append(np.concatenate([res, kf.x, split.x, efo.xi.ravel(), ctl.zi, ctl.zc]))
+        res.append(efo.step(*y))
+        if ctl is not None:
+            res.append(ctl.step(ref, *y))
+        res += [f.status for f in filters] + ([] if ctl is None else [ctl.status])
+        states = [kf.x, split.x, efo.xi.ravel()] + ([] if ctl is None else [ctl.zi, ctl.zc])
+        out.append(np.concatenate([res, *states]))
     return np.array(out)
 
 
 def _sequence(topo, kind, real):
-    """(rows, expected flags (KF, split KF, EFO, controller), faulty columns)
-    for one adversarial sequence; the window is rows FAULT_AT.. FAULT_AT+FAULT_LEN."""
+    """(rows, expected flags (KF, split KF, EFO and the controller when the
+    topology has one)) for one adversarial sequence; the window is rows
+    FAULT_AT.. FAULT_AT+FAULT_LEN."""
+    rows, expected = _sequence_of_four(topo, kind, real)
+    return rows, expected[:topo.parts]
+
+
+def _sequence_of_four(topo, kind, real):
+    """``_sequence`` with the controller's flags always last."""
     m = topo.module
     n_in, n_y = len(m.INPUTS), len(m.MEASURED)
     ext = EXTREMES[real]
@@ -670,7 +718,7 @@ FAULT_KINDS = ["huge measurement", "huge negative measurement", "just beyond the
 
 
 def _fault_run(topo, rows, real, start, tag):
-    ctl_module = generated_module(topo.name, "control")
+    ctl_module = topo.ctl_module
     key = ("faults", real)
     if key not in topo._binaries:
         topo._binaries[key] = compile_harness(_fault_harness(topo.harness, ctl_module),
@@ -680,8 +728,8 @@ def _fault_run(topo, rows, real, start, tag):
     assert stderr.strip() == "", stderr
     out = topo.workdir / f"faults_{tag}.bin"
     run_binary(binary, topo.file(f"faults_in_{tag}", rows), out, start)
-    width = 8 + 2 * len(topo.module.STATES) + topo.module.EFO_BOUND.size + len(
-        ctl_module.IMP_A) + len(ctl_module.LOOP_A)
+    n_ctl = 0 if ctl_module is None else len(ctl_module.IMP_A) + len(ctl_module.LOOP_A)
+    width = 2 * topo.parts + 2 * len(topo.module.STATES) + topo.module.EFO_BOUND.size + n_ctl
     # a state corrupted behind the module's back may warn on its way to the restart
     corrupted = "ignore" if rows[:, -1].any() else "warn"
     with np.errstate(over=corrupted, invalid=corrupted):
@@ -691,15 +739,21 @@ def _fault_run(topo, rows, real, start, tag):
 
 def _check_faults(c, expected, clean, what):
     """Finite outputs and states, exactly the expected flags from the window on,
-    and the estimates back near the clean run RECOVERY_STEPS after it."""
+    and the estimates back near the clean run RECOVERY_STEPS after it (one
+    flag per filter: its outputs, then its status words, lead the rows)."""
     assert np.isfinite(c).all(), f"{what}: non-finite output or state"
-    status = c[:, 4:8]
+    status = _status(c, len(expected))
     assert not status[:FAULT_AT].any(), f"{what}: flags before the fault"
     for j, flag in enumerate(expected):
         assert set(status[FAULT_AT:, j]) == {float(flag)}, (what, j, set(status[FAULT_AT:, j]))
     after = FAULT_AT + FAULT_LEN + RECOVERY_STEPS
     gap = np.abs(c[after:, :3] - clean[after:, :3]).max(axis=0)
     assert (gap <= RECOVERY_TOL).all(), f"{what}: KF, split, EFO {gap} N off the clean run"
+
+
+def _status(rows, parts):
+    """The status words of a fault run's rows (``parts`` filters)."""
+    return rows[:, parts:2 * parts]
 
 
 def _python_clean(topo, ctl_module):
@@ -722,16 +776,16 @@ def test_adversarial_sequences(topo, kind, real):
     _check_faults(c, expected, clean, f"{topo.name} C {real} {kind}")
     if real == "double":
         # the Python twin does the same, flag for flag and to rounding
-        py_clean = _python_clean(topo, generated_module(topo.name, "control"))
+        py_clean = _python_clean(topo, topo.ctl_module)
         _check_faults(py, expected, py_clean, f"{topo.name} Python {kind}")
-        assert relative_error(py[:, :4], c[:, :4]) <= 1e-9
+        assert relative_error(py[:, :topo.parts], c[:, :topo.parts]) <= 1e-9
 
 
 @pytest.mark.parametrize("kind", FAULT_KINDS)
 def test_adversarial_sequences_python(topo, kind):
     """The Python modules alone (quick): finite, flagged, recovered."""
     rows, expected = _sequence(topo, kind, "double")
-    ctl_module = generated_module(topo.name, "control")
+    ctl_module = topo.ctl_module
     clean = _python_clean(topo, ctl_module)
     # no warnings: every overflow an argument causes is the module's to catch
     # (underflow is harmless and silent; a state corrupted behind the module's
@@ -754,7 +808,7 @@ def _constant_rows(module, y, n=400):
 
 def _boot_sample(module, deflection=0.0):
     """The samples at boot: BOOT_ANGLE on the first coordinate, ``deflection``
-    on the second (0: a relaxed spring)."""
+    on the second."""
     y = np.zeros(len(module.MEASURED))
     y[0] = BOOT_ANGLE
     if len(y) > 1:
@@ -762,21 +816,56 @@ def _boot_sample(module, deflection=0.0):
     return y
 
 
+def _rest(topo):
+    """``(samples, force)`` of the model at rest under zero input with BOOT_ANGLE
+    on the first measured coordinate: a state ``x`` with ``A x = 0`` (no
+    external force when the model has such a rest: the paper's relaxed spring;
+    else the force that holds it, as for an arm whose motor is free to turn
+    only with its spring relaxed, so its weight must be held)."""
+    model, module = topo.actuator.model, topo.module
+    _, sv, vt = np.linalg.svd(model.A)
+    rest = vt[np.sum(sv > 1e-9 * sv.max()):].T
+    est = module._ESTIMATED_STATES[0]
+    _, fv, ft = np.linalg.svd(rest[est:est + 1])
+    unforced = rest @ ft[np.sum(fv > 1e-9):].T
+    for basis in (unforced, rest):
+        first = module.C[0] @ basis
+        if basis.size and np.abs(first).max() > 1e-9:
+            j = int(np.argmax(np.abs(first)))
+            x = basis[:, j] * BOOT_ANGLE / first[j]
+            return module.C @ x, float(x[est])
+    raise AssertionError(f"{topo.name}: no rest state moves the first measured coordinate")
+
+
+def _assert_a_boot_transient(topo, spurious):
+    """Started from zero, the KF is off the rest by at least 4 times the study's
+    force amplitude and the EFO by 0.4 times (the paper's RFSEA: 200 N, 20 N):
+    the spurious force init_from avoids."""
+    from rfsea_gen.simulate import default_cases
+    control = topo.actuator.topology.control
+    named = control is not None and control.stage is not None
+    scale = default_cases(topo.actuator.observers, named)["paper-2"].force_amplitude
+    assert spurious[0] > 4 * scale and spurious[2] > 0.4 * scale, (spurious, scale)
+
+
 @pytest.mark.parametrize("start", ["from", "zero"])
 def test_init_from_gives_no_spurious_force_python(topo, start):
-    """Booted at 3 rad with zero input, init_from gives no force at all; init
-    (zero state) gives hundreds of newtons (the KF's gain from the angle)."""
-    ctl_module = generated_module(topo.name, "control")
-    rows = _constant_rows(topo.module, _boot_sample(topo.module))
+    """Booted at rest at 3 rad with zero input, init_from gives no spurious force
+    at all (the rest's own force, none for the paper's relaxed spring); init
+    (zero state) gives many times the study's force (the KF's gain from the
+    angle)."""
+    ctl_module = topo.ctl_module
+    y, force = _rest(topo)
+    rows = _constant_rows(topo.module, y)
     out = _python_faults(topo.module, ctl_module, rows, start)
-    spurious = np.abs(out[:, :3]).max(axis=0)   # KF, split KF, EFO
+    spurious = np.abs(out[:, :3] - force).max(axis=0)   # KF, split KF, EFO
     print(f"{topo.name} Python, {start}: spurious force at {BOOT_ANGLE} rad: KF {spurious[0]:.3g} N, "
           f"EFO {spurious[2]:.3g} N")
     if start == "from":
         assert spurious.max() <= 1e-9, spurious
-        assert not out[:, 4:8].any()
+        assert not _status(out, topo.parts).any()
     else:
-        assert spurious[0] > 100 and spurious[2] > 10, spurious
+        _assert_a_boot_transient(topo, spurious)
 
 
 def test_init_from_is_the_fixed_point_python(topo):
@@ -818,14 +907,14 @@ def test_init_from_refuses_bad_samples_python(topo, bad):
 @pytest.mark.parametrize("real", ["double", "float"])
 @pytest.mark.parametrize("start", ["from", "zero"])
 def test_init_from_gives_no_spurious_force_c(topo, start, real):
-    rows = _constant_rows(topo.module, _boot_sample(topo.module))
-    c, py = _fault_run(topo, rows, real, start, f"boot_{start}_{real}")
-    spurious = np.abs(c[:, :3]).max(axis=0)
+    y, force = _rest(topo)
+    c, py = _fault_run(topo, _constant_rows(topo.module, y), real, start, f"boot_{start}_{real}")
+    spurious = np.abs(c[:, :3] - force).max(axis=0)
     print(f"{topo.name} C {real}, {start}: spurious force at {BOOT_ANGLE} rad: KF "
           f"{spurious[0]:.3g} N, EFO {spurious[2]:.3g} N")
     if start == "from":
         assert spurious.max() <= (1e-9 if real == "double" else 1e-3), spurious
-        assert not c[:, 4:8].any()
+        assert not _status(c, topo.parts).any()
         # the loaded spring too: C at rest where Python is
         y = _boot_sample(topo.module, deflection=100 * topo.steps[topo.module.MEASURED[-1]])
         loaded, py_loaded = _fault_run(topo, _constant_rows(topo.module, y), real, start,
@@ -834,5 +923,5 @@ def test_init_from_gives_no_spurious_force_c(topo, start, real):
         tol = 1e-12 if real == "double" else 1e-4
         assert relative_error(loaded[:, :3], py_loaded[:, :3]) <= tol
     else:
-        assert spurious[0] > 100 and spurious[2] > 10, spurious
+        _assert_a_boot_transient(topo, spurious)
         assert relative_error(c[:, :3], py[:, :3]) <= (1e-12 if real == "double" else 1e-5)

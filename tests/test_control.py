@@ -23,7 +23,8 @@ from rfsea_gen.stage import (Excitation, SimulationOptions, realised_impedance, 
                              simulate_stage)
 from rfsea_gen.topology import loads
 
-from harness import DERIVE, SHIPPED, compile_harness, generated_module
+from harness import DERIVE, GENERATED, SHIPPED, compile_harness, generated_module
+from harness import PAPER as PAPER_TOPOLOGIES
 from topologies import (ONE_MASS, ROTARY, ROTARY_UNITS, TWO_INPUTS, control_table,
                         rotary_controlled, small)
 
@@ -44,11 +45,45 @@ def zero(t):
 
 @pytest.mark.parametrize("name", SHIPPED)
 @pytest.mark.parametrize("control", MODES)
-def test_every_mode_is_stable_on_every_topology(name, control, control_setup):
-    m, designs, ctl = control_setup(name)
-    assert ctl.modes == MODES and ctl.impedance_gains == PAPER and not ctl.scaled
-    eig = check_stability(ctl, m, designs, ctl.mode(control))
+def test_every_mode_is_stable_on_every_topology(name, control, shipped_actuator):
+    """With a controller, every mode is stable. Without one (its design is
+    impossible: observers only) open mode still is, on the control signals
+    alone, and a closed mode is refused with the file's path."""
+    act = shipped_actuator(name)
+    m, designs, ctl = act.model, act.observers, act.controller
+    if ctl is None:
+        signals = act.signals
+        assert act.controller_note and signals.modes == ("open", "zero-force")
+        if control != "open":
+            with pytest.raises(ControlError) as err:
+                check_stability(signals, m, designs, signals.mode(control))
+            assert err.value.path == m.path
+            return
+        eig = check_stability(signals, m, designs, signals.mode(control))
+        _assert_open_mode_runs(act)
+    else:
+        assert ctl.modes == ("open", "zero-force") + tuple(
+            f"impedance-{k}" for k in ctl.impedance_gains) and control in ctl.modes
+        eig = check_stability(ctl, m, designs, ctl.mode(control))
     assert np.max(np.abs(eig)) <= 1 + 1e-12
+
+
+def _assert_open_mode_runs(act):
+    """Open mode on the control signals alone: the profile's torque passes through,
+    the plant and the observers run, every estimate finite."""
+    from rfsea_gen.simulate import plant_cases
+    signals = act.signals
+    prof = profile("paper-2", signals, plant_cases(act.observers))
+    r = simulate_axis(act.observers, signals, act.model, signals.mode("open"),
+                      Excitation.of(prof, duration=0.5, settle=0.2))
+    np.testing.assert_allclose(r.torque, prof.torque(r.t), atol=1e-15)
+    assert np.isfinite(r.measurements).all() and np.isfinite(r.estimates.kf).all()
+
+
+@pytest.mark.parametrize("name", PAPER_TOPOLOGIES)
+def test_the_paper_topologies_state_the_papers_impedances(name, control_setup):
+    _, _, ctl = control_setup(name)
+    assert ctl.modes == MODES and ctl.impedance_gains == PAPER and not ctl.scaled
 
 
 def test_nominal_model_sign_comes_from_the_model(control_setup):
@@ -505,9 +540,12 @@ def test_generated_python_controller_matches_the_simulation(control_setup, close
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED)
-def test_generated_headers_compile_together(tmp_path, name):
+def test_generated_headers_compile_together(tmp_path, shipped_actuator, name):
     """The control header works alone and beside the observer header, included twice,
-    in double and in float."""
+    in double and in float (a topology without a controller has no control header)."""
+    if shipped_actuator(name).controller is None:
+        assert not (GENERATED / name / f"{name}_control.h").exists()
+        pytest.skip(f"{name} has no controller, so no control header")
     for real in ("double", "float"):
         together = (f'#include "{name}_observer.h"\n#include "{name}_control.h"\n'
                     f'#include "{name}_control.h"\n'

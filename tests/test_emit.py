@@ -18,7 +18,6 @@ from rfsea_gen.errors import OutputError
 from rfsea_gen.numeric import build_functions
 from rfsea_gen.printing import literal, literal_single
 from rfsea_gen.render import artefacts
-from rfsea_gen.simulate import CASES, simulate
 
 from harness import DERIVE, GENERATED, ROOT, SHIPPED, generated_module
 
@@ -46,9 +45,20 @@ def test_generated_is_up_to_date(shipped_actuator, name):
     assert act.stale(GENERATED) == []  # and Actuator.stale agrees
 
 
+def _artefacts(act):
+    """The (template, output) pairs an actuator generates: the controller's only
+    when it has one, the integer header's only when it can have one."""
+    return artefacts(act.name, control=act.controller is not None,
+                     integer=act.integer_note is None)
+
+
 @pytest.mark.parametrize("name", SHIPPED)
-def test_artefacts_carry_a_preamble_and_no_timestamp(name):
-    for template, relative in artefacts(name):
+def test_artefacts_carry_a_preamble_and_no_timestamp(shipped_actuator, name):
+    pairs = _artefacts(shipped_actuator(name))
+    assert {relative for _, relative in pairs} == {
+        str(p.relative_to(GENERATED)) for p in (GENERATED / name).iterdir()
+        if p.name != "__pycache__"}
+    for template, relative in pairs:
         text = (GENERATED / relative).read_text()
         assert not re.search(r"\d{4}-\d\d-\d\d|\d\d:\d\d:\d\d", text), "timestamp"
         if template == "library.json.j2":  # the PlatformIO manifest: its description
@@ -67,7 +77,7 @@ def test_artefacts_carry_a_preamble_and_no_timestamp(name):
 
 
 @pytest.mark.slow
-def test_byte_identical_across_hash_seeds(tmp_path):
+def test_byte_identical_across_hash_seeds(tmp_path, shipped_actuator):
     outputs = []
     for seed in ("1", "987654"):
         out = tmp_path / seed
@@ -78,7 +88,7 @@ def test_byte_identical_across_hash_seeds(tmp_path):
         outputs.append({p.relative_to(out): p.read_bytes() for p in sorted(out.rglob("*"))
                         if p.is_file()})
     assert outputs[0] == outputs[1]
-    assert len(outputs[0]) == sum(len(artefacts(n)) for n in SHIPPED)
+    assert len(outputs[0]) == sum(len(_artefacts(shipped_actuator(n))) for n in SHIPPED)
 
 
 def test_failing_generation_leaves_output_untouched(tmp_path, capsys):
@@ -145,20 +155,21 @@ def test_python_module_matches_casadi_reference(shipped_actuator, name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED)
-def test_batch_estimate_equals_the_classes(shipped_actuator, name):
-    """Each topology's observers on the rfsea plant's Case 2 run, 30 times over."""
-    run = simulate(shipped_actuator(name).observers, shipped_actuator("rfsea").model,
-                   CASES["paper-2"])
+def test_batch_estimate_equals_the_classes(case2, name):
+    """Each topology's observers on its own plant's Case 2 run, 30 times over."""
     mod = generated_module(name)
-    torque = CASES["paper-2"].torque(run.t)
-    # a long log: the Case 2 run, repeated with a growing offset on the motor angle
+    columns = case2(name)   # [inputs..., measured...]
+    n_in = len(mod.INPUTS)
+    # a long log: the Case 2 run, repeated with a growing offset on the first
+    # measured coordinate (the motor angle)
     reps = 30
-    y = np.vstack([run.measurements + np.array([0.5 * k, 0.0]) for k in range(reps)])
-    u = np.tile(torque, reps)
-    kf_batch, efo_batch = mod.estimate(u, y[:, 0], y[:, 1])
+    offset = np.zeros(columns.shape[1])
+    offset[n_in] = 0.5
+    rows = np.vstack([columns + k * offset for k in range(reps)])
+    kf_batch, efo_batch = mod.estimate(*rows.T)
     kf, efo = mod.KalmanFilter(), mod.ExternalForceObserver()
-    kf_loop = np.array([kf.step(u[k], *y[k]) for k in range(len(u))])
-    efo_loop = np.array([efo.step(*y[k]) for k in range(len(u))])
+    kf_loop = np.array([kf.step(*row) for row in rows.tolist()])
+    efo_loop = np.array([efo.step(*row[n_in:]) for row in rows.tolist()])
     for batch, loop in ((kf_batch, kf_loop), (efo_batch, efo_loop)):
         assert np.max(np.abs(batch - loop)) <= 1e-9 * np.max(np.abs(loop))
 

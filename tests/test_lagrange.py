@@ -4,8 +4,15 @@ The reference integration does not use rfsea-gen's equations at all: it
 forms the constrained Lagrangian system with sympy.physics.mechanics'
 LagrangesMethod (all coordinates and the multipliers, with the constraints
 differentiated twice, i.e. an index-reduced DAE) and integrates it with
-scipy's solve_ivp.
+scipy's solve_ivp. The state space is compared with that system linearised
+at the operating point (for a linear model, the system itself), so every
+topology is checked exactly rather than a nonlinear one at an amplitude
+small enough to hide its linearisation error; a nonlinear model's full
+equations are compared with the full system, at a swing where the
+linearisation is far off.
 """
+
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -105,8 +112,41 @@ def test_rfsea_matches_the_derivation_by_hand(rfsea):
 # --------------------------------------------------------------------------- independent DAE
 
 
+class _Mechanics(NamedTuple):
+    """The constrained Lagrangian system ``M(y) z = F(y, u)`` of LagrangesMethod,
+    ``y = [q; q']`` of all coordinates, ``z = [q'; q''; multipliers]``, as
+    numpy functions of ``(y, u, p)``, with the Jacobians that linearise it."""
+
+    M: object
+    F: object
+    dF_dy: object
+    dF_du: object
+    dMz_dy: object   # of (y, u, p, z): the Jacobian of M(y) z at a fixed z
+    values: list
+    n_all: int
+
+    def accelerations(self, y, u):
+        """``[q'; q'']`` of all coordinates (the multipliers dropped)."""
+        z = np.linalg.solve(self.M(y, u, self.values),
+                            np.asarray(self.F(y, u, self.values), float).ravel())
+        return z[: 2 * self.n_all]
+
+    def linearised(self, y0, u0):
+        """``(A, B, z0)``: ``[dq'; dq''] = A dy + B du`` about ``(y0, u0)``, from
+        ``M0 dz + d(M z0)/dy dy = dF/dy dy + dF/du du``, and the full ``z0`` there."""
+        args = (y0, u0, self.values)
+        M0 = self.M(*args)
+        z0 = np.linalg.solve(M0, np.asarray(self.F(*args), float).ravel())
+        A = np.linalg.solve(M0, np.asarray(self.dF_dy(*args), float)
+                            - np.asarray(self.dMz_dy(*args, z0), float))
+        B = np.linalg.solve(M0, np.asarray(self.dF_du(*args), float))
+        return A[: 2 * self.n_all], B[: 2 * self.n_all], z0
+
+
 def _mechanics_system(topology):
-    """Mass matrix and forcing of the full constrained system, by LagrangesMethod."""
+    """The full constrained system, by LagrangesMethod: the energies, the inputs,
+    the dissipation and the ``[forces]`` (each a generalised force on its own
+    coordinate), the constraints as holonomic constraint equations."""
     t = me.dynamicsymbols._t
     qs = [me.dynamicsymbols(c.name) for c in topology.coordinates]
     to_time = {}
@@ -120,7 +160,8 @@ def _mechanics_system(topology):
         generalised = sum((u.symbol * sp.diff(u.acts_on, c.symbol) for u in topology.inputs),
                           sp.S.Zero)
         dissipative = -sp.diff(topology.dissipation, c.velocity)
-        forces.append((point, (generalised + dissipative).xreplace(to_time) * N.x))
+        applied = sum((f.expression for f in topology.forces if f.acts_on == c.name), sp.S.Zero)
+        forces.append((point, (generalised + dissipative + applied).xreplace(to_time) * N.x))
     lagrangian = (topology.kinetic - topology.potential).xreplace(to_time)
     constraints = [c.xreplace(to_time) for _, c in topology.constraints]
     lm = me.LagrangesMethod(lagrangian, qs, forcelist=forces, frame=N,
@@ -132,33 +173,61 @@ def _mechanics_system(topology):
     back = {**dict(zip(qd, plain_qd)), **dict(zip(qs, plain_q))}
     params = [p.symbol for p in topology.parameters]
     inputs = [u.symbol for u in topology.inputs]
-    args = (list(plain_q) + list(plain_qd), inputs, params)
-    mm = sp.lambdify(args, lm.mass_matrix_full.xreplace(back), "numpy")
-    ff = sp.lambdify(args, lm.forcing_full.xreplace(back), "numpy")
-    return mm, ff, [p.value for p in topology.parameters]
+    y = list(plain_q) + list(plain_qd)
+    args = (y, inputs, params)
+    M, F = lm.mass_matrix_full.xreplace(back), lm.forcing_full.xreplace(back)
+    z = list(sp.symbols(f"z0:{M.shape[1]}"))
+    numpy = lambda *a: sp.lambdify(*a, "numpy")  # noqa: E731
+    return _Mechanics(numpy(args, M), numpy(args, F), numpy(args, F.jacobian(y)),
+                      numpy(args, F.jacobian(inputs)),
+                      numpy((*args, z), (M * sp.Matrix(z)).jacobian(y)),
+                      [p.value for p in topology.parameters], len(qs))
 
 
-def _signals(names, rng):
+def _signals(names, rng, gain=1.0):
     """Random smooth input signals: a few sinusoids each, physically scaled."""
     scale = {"tau_m": 0.05, "F_ext": 50.0}
-    spec = {n: (scale.get(n, 1.0) * rng.uniform(0.3, 1.0, 3), rng.uniform(1, 40, 3) * 2 * np.pi,
-                rng.uniform(0, 2 * np.pi, 3)) for n in names}
+    spec = {n: (gain * scale.get(n, 1.0) * rng.uniform(0.3, 1.0, 3),
+                rng.uniform(1, 40, 3) * 2 * np.pi, rng.uniform(0, 2 * np.pi, 3)) for n in names}
 
     def u(t):
         return np.array([np.sum(a * np.sin(w * t + p)) for a, w, p in spec.values()])
     return u
 
 
+def _rest(derivation):
+    """``(y0, u0)``: every coordinate at the operating point at rest (0 where the
+    file names none), the holding inputs on the known inputs (0 on the others)."""
+    top = derivation.topology
+    point = {str(k): float(v) for k, v in derivation.operating_point.items()}
+    q0 = [point.get(c.name, 0.0) for c in top.coordinates]
+    at_point = {c.symbol: q for c, q in zip(top.coordinates, q0)} | top.values
+    assert all(abs(float(c.xreplace(at_point))) <= 1e-12 for _, c in top.constraints), \
+        "a dependent coordinate off 0 at the operating point: give it its value here"
+    held = {k: float(v.xreplace(top.values) if hasattr(v, "xreplace") else v)
+            for k, v in derivation.holding.items()}
+    return (np.concatenate([q0, np.zeros(len(q0))]),
+            np.array([held.get(u.name, 0.0) for u in top.inputs]))
+
+
+SPAN, T_EVAL = (0.0, 0.4), np.linspace(0, 0.4, 401)
+TIGHT = dict(method="DOP853", rtol=1e-12, atol=1e-18, t_eval=T_EVAL)
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_state_space_reproduces_the_constrained_lagrangian_system(shipped, seed):
+    """The state space is the constrained Lagrangian system linearised at the
+    operating point: both integrated under the same inputs (deviations from
+    the holding ones) agree to 1e-8. For a linear model the linearisation is
+    the system itself (a nonlinear one's full equations are compared below)."""
     top, model = shipped.topology, shipped.model
-    mm, ff, params = _mechanics_system(top)
+    mech = _mechanics_system(top)
     u = _signals([i.name for i in top.inputs], np.random.default_rng(seed))
-    n_all, n = len(top.coordinates), model.n_dof
-
-    def dae(t, y):
-        z = np.linalg.solve(mm(y, u(t), params), np.asarray(ff(y, u(t), params), float).ravel())
-        return z[: 2 * n_all]  # [q', q''] of all coordinates; the rest are multipliers
+    n = model.n_dof
+    y0, u0 = _rest(shipped.derivation)
+    A_ref, B_ref, z0 = mech.linearised(y0, u0)
+    # the operating point at rest, held by the holding inputs, is an equilibrium
+    assert np.abs(z0[: 2 * mech.n_all]).max() <= 1e-9 * max(1.0, np.abs(z0).max())
 
     known = [j for j, i in enumerate(top.inputs) if not i.estimated]
     estimated = [j for j, i in enumerate(top.inputs) if i.estimated]
@@ -168,10 +237,9 @@ def test_state_space_reproduces_the_constrained_lagrangian_system(shipped, seed)
         A, B = model.A[: 2 * n], model.B[: 2 * n]
         return A[:, : 2 * n] @ x + A[:, 2 * n:] @ ut[estimated] + B @ ut[known]
 
-    span, t_eval = (0.0, 0.4), np.linspace(0, 0.4, 401)
-    tight = dict(method="DOP853", rtol=1e-12, atol=1e-18, t_eval=t_eval)
-    ref = solve_ivp(dae, span, np.zeros(2 * n_all), **tight)
-    got = solve_ivp(reduced, span, np.zeros(2 * n), **tight)
+    ref = solve_ivp(lambda t, y: A_ref @ y + B_ref @ u(t), SPAN, np.zeros(2 * mech.n_all),
+                    **TIGHT)
+    got = solve_ivp(reduced, SPAN, np.zeros(2 * n), **TIGHT)
     assert ref.success and got.success
     coordinates = model.embedding @ got.y[:n]
     for i, c in enumerate(top.coordinates):
@@ -179,6 +247,57 @@ def test_state_space_reproduces_the_constrained_lagrangian_system(shipped, seed)
         assert scale > 0
         error = np.max(np.abs(coordinates[i] - ref.y[i])) / scale
         assert error < 1e-8, f"{top.name}: {c.name} relative error {error:.2e}"
+
+
+NONLINEAR_GAIN = 10.0   # on the signals: a swing the linearisation gets wrong by > 1 %
+
+
+def test_full_equations_reproduce_the_constrained_lagrangian_system(shipped, seed=0):
+    """A nonlinear model's full equations (rfsea_gen.numeric.dynamics, which the
+    nonlinear plant and the EKF integrate) against the constrained Lagrangian
+    system, from the operating point at rest under large inputs added to the
+    holding ones: equal to 1e-8, where the linearisation is off by > 1 %."""
+    from rfsea_gen.numeric import dynamics
+
+    d = shipped.derivation
+    if d.linear:
+        pytest.skip("a linear model: its state space is its full equations (compared above)")
+    top = d.topology
+    mech = _mechanics_system(top)
+    u = _signals([i.name for i in top.inputs], np.random.default_rng(seed), NONLINEAR_GAIN)
+    y0, u0 = _rest(d)
+    f = dynamics(d)
+    values = [p.value for p in top.parameters]
+    order = [i.name for i in top.inputs]
+    known = [order.index(name) for name in d.inputs]
+    estimated = [order.index(name) for name in d.estimated]
+    independent = [[c.name for c in top.coordinates].index(c.name)
+                   for c in d.independent_coordinates]
+    n, n_all = len(independent), mech.n_all
+    x0 = np.concatenate([y0[independent], y0[[n_all + i for i in independent]]])
+
+    def full(t, x):
+        ut = u0 + u(t)
+        xdot = f(np.concatenate([x, ut[estimated]]), ut[known], values)
+        return np.asarray(xdot).ravel()[: 2 * n]
+
+    A_lin, B_lin, _ = mech.linearised(y0, u0)
+    ref = solve_ivp(lambda t, y: mech.accelerations(y, u0 + u(t)), SPAN, y0, **TIGHT)
+    got = solve_ivp(full, SPAN, x0, **TIGHT)
+    lin = solve_ivp(lambda t, y: A_lin @ y + B_lin @ u(t), SPAN, np.zeros(2 * n_all), **TIGHT)
+    assert ref.success and got.success and lin.success
+    for k, i in enumerate(independent):
+        name = top.coordinates[i].name
+        scale = np.max(np.abs(ref.y[i] - y0[i]))
+        error = np.max(np.abs(got.y[k] - ref.y[i])) / scale
+        print(f"{top.name}: {name} full equations vs Lagrange {error:.2e}")
+        assert error < 1e-8, f"{top.name}: {name} relative error {error:.2e}"
+    swing = ref.y[:n_all] - y0[:n_all, None]
+    linearisation = max(np.max(np.abs(lin.y[i] - swing[i])) / np.max(np.abs(swing[i]))
+                        for i in independent)
+    print(f"{top.name}: the linearisation is off by {linearisation:.2e} of the swing")
+    assert linearisation > 1e-2, (f"{top.name}: a swing the linearisation holds "
+                                  f"({linearisation:.2e})")
 
 
 # --------------------------------------------------------------------------- transfer matrix

@@ -329,20 +329,41 @@ _LIBC = ("#include <math.h>\n#include <errno.h>\n#ifndef __cplusplus\n#include <
          "#include <limits.h>\n#include <fenv.h>\n#include <assert.h>\n")
 
 
-def _slots(top):
+def _unit_words(text):
+    """The words of a topology text's unit strings: a declared name that is one
+    (a gear ratio ``N`` beside torques in ``N*m``) cannot be renamed as a whole
+    word without renaming the unit too."""
+    return {w for unit in re.findall(r'\bunit\s*=\s*"([^"]*)"', text)
+            for w in re.findall(r"[A-Za-z_]\w*", unit)}
+
+
+def _slots(top, text):
     """The declared names a hostile name may replace (not the coordinate the
-    patterns build on), and that coordinate."""
+    patterns build on, nor a name that is also a unit word of ``text``), and
+    that coordinate."""
     coordinate = top.measured[0]
     names = [x.name for x in (*top.parameters, *top.coordinates, *top.inputs)]
-    return [n for n in names if n != coordinate], coordinate
+    units = _unit_words(text)
+    return [n for n in names if n != coordinate and n not in units], coordinate
+
+
+def _case_twin(top, slot, candidate):
+    """The declared name (other than ``slot``) ``candidate`` differs from only
+    in case, or None: the topology refuses such a pair whatever the name."""
+    names = [x.name for x in (*top.parameters, *top.coordinates, *top.inputs)]
+    return next((n for n in names if n != slot and n != candidate
+                 and n.lower() == candidate.lower()), None)
 
 
 def _classify(name, text):
     """Each hostile and near-miss name in one slot of the topology: the refused
-    names checked for their one-line error, the accepted ones returned by slot."""
+    names checked for their one-line error, the accepted ones returned by slot,
+    and the near misses that another declared name of the topology already
+    takes in another case (refused for that: checked, and returned)."""
     top = loads(text, f"{name}.toml")
-    slots, coordinate = _slots(top)
+    slots, coordinate = _slots(top, text)
     accepted = {slot: [] for slot in slots}
+    twins = []
     patterns = [p for names in HOSTILE_NAMES.values() for p in names] + NEAR_MISS_NAMES
     for i, pattern in enumerate(patterns):
         hostile, slot = hostile_name(pattern, name, coordinate), slots[i % len(slots)]
@@ -350,9 +371,12 @@ def _classify(name, text):
             loads(rename_names(text, {slot: hostile}), f"{name}.toml")
         except TopologyError as err:
             assert "\n" not in str(err) and str(err).startswith(f"{name}.toml: "), str(err)
+            if pattern in NEAR_MISS_NAMES and _case_twin(top, slot, hostile):
+                assert "only in case" in str(err), str(err)
+                twins.append(hostile)
             continue
         accepted[slot].append(hostile)
-    return accepted
+    return accepted, twins
 
 
 def _import(path):
@@ -363,12 +387,17 @@ def _import(path):
 
 
 def _run_python(directory, name):
-    """One step of every generated class, called with the names as keywords."""
+    """One step of every generated class, called with the names as keywords (the
+    extended Kalman filter of a nonlinear model at its operating point)."""
     obs = _import(directory / f"{name}_observer.py")
     inputs, measured = list(obs.INPUTS), list(obs.MEASURED)
     zero = dict.fromkeys(inputs + measured, 0.0)
     assert np.isfinite(obs.KalmanFilter().step(**zero))
     assert np.isfinite(obs.ExternalForceObserver().step(**dict.fromkeys(measured, 0.0)))
+    if "ekf" in obs.OBSERVERS:
+        at_rest = {**dict(zip(inputs, obs.U0)), **dict(zip(measured, obs.Y0))}
+        ekf = obs.ExtendedKalmanFilter()
+        assert np.isfinite(ekf.step(**at_rest)) and ekf.status == 0
     kf, efo = obs.estimate(**{n: np.zeros(8) for n in inputs + measured})
     assert np.all(np.isfinite(kf)) and np.all(np.isfinite(efo))
     if (directory / f"{name}_control.py").exists():
@@ -379,9 +408,10 @@ def _run_python(directory, name):
     return inputs, measured
 
 
-def _driver(name, inputs, measured, control):
+def _driver(name, inputs, measured, control, ekf=False):
     """A C program that includes the C library's common headers, then the
-    generated headers, and runs one step of each observer and the controller."""
+    generated headers, and runs one step of each observer (the EKF's at the
+    operating point) and the controller."""
     p, P = name, name.upper()
     zeros = lambda n: "".join(f", ({p}_real)0" for _ in range(n))  # noqa: E731
     lines = [_LIBC, f'#include "{name}_observer.h"\n']
@@ -389,6 +419,11 @@ def _driver(name, inputs, measured, control):
             f"    {p}_kf_init(&kf);", f"    {p}_efo_init(&efo);",
             f"    sum = {p}_kf_step(&kf{zeros(len(inputs) + len(measured))});",
             f"    sum += {p}_efo_step(&efo{zeros(len(measured))});"]
+    if ekf:
+        at_rest = "".join([f", {P}_U0_{n.upper()}" for n in inputs]
+                          + [f", {P}_Y0_{n.upper()}" for n in measured])
+        body += [f"    {p}_ekf_t ekf;", f"    {p}_ekf_init(&ekf);",
+                 f"    sum += {p}_ekf_step(&ekf{at_rest});"]
     if control:
         lines.append(f'#include "{name}_control.h"\n')
         body += [f"    {p}_ctl_t ctl;",
@@ -403,11 +438,11 @@ def _driver(name, inputs, measured, control):
     return "".join(lines) + main
 
 
-def _build(directory, name, inputs, measured):
+def _build(directory, name, inputs, measured, ekf=False):
     """gnu11 (double and float: compiled and run) and C++20 (syntax) builds, -Werror."""
     control = (directory / f"{name}_control.h").exists()
     source = directory / "driver.c"
-    source.write_text(_driver(name, inputs, measured, control))
+    source.write_text(_driver(name, inputs, measured, control, ekf))
     for real in ("double", "float"):
         binary = directory / f"driver_{real}"
         run([compiler("c"), "-std=gnu11", "-O1", *WARNINGS, f"-D{name.upper()}_REAL={real}",
@@ -424,9 +459,11 @@ def test_hostile_names_are_refused_or_build(name, tmp_path):
     generated code with it builds: C with the C library's headers in front,
     -Werror in gnu11 and C++20, and the Python twins run one step."""
     text = (DERIVE / f"{name}.toml").read_text()
-    accepted = _classify(name, text)
+    accepted, twins = _classify(name, text)
     taken = sorted(n for names in accepted.values() for n in names)
-    near = sorted(hostile_name(p, name, _slots(loads(text))[1]) for p in NEAR_MISS_NAMES)
+    coordinate = _slots(loads(text), text)[1]
+    near = sorted(n for n in (hostile_name(p, name, coordinate) for p in NEAR_MISS_NAMES)
+                  if n not in twins)
     assert taken == near, (f"accepted hostile names {sorted(set(taken) - set(near))}, "
                            f"refused near misses {sorted(set(near) - set(taken))}")
     for batch in range(max(len(v) for v in accepted.values())):
@@ -438,7 +475,8 @@ def test_hostile_names_are_refused_or_build(name, tmp_path):
         path = tmp_path / f"batch{batch}" / f"{topology}.toml"
         path.parent.mkdir()
         path.write_text(renamed)
-        rfsea_gen.load(path).write(path.parent / "out")
+        act = rfsea_gen.load(path)
+        act.write(path.parent / "out")
         directory = path.parent / "out" / topology
         inputs, measured = _run_python(directory, topology)
-        _build(directory, topology, inputs, measured)
+        _build(directory, topology, inputs, measured, act.observers.ekf is not None)

@@ -230,7 +230,7 @@ def reference_observers(designs, torque, measured):
 @pytest.mark.parametrize("name", SHIPPED)
 def test_observer_recursions_equal_the_sample_by_sample_filters(simulated, shipped_actuator,
                                                                 name):
-    r = simulated(name, "paper-2")
+    r = simulated(name, "paper-2", plant=name)   # on its own plant: any topology has one
     designs = shipped_actuator(name).observers
     kf, efo = reference_observers(designs, CASES["paper-2"].torque(r.t), r.measurements)
     for mine, ref in ((r.estimates.kf, kf), (r.estimates.efo, efo)):

@@ -14,7 +14,7 @@ from rfsea_gen.errors import TopologyError
 from rfsea_gen.lagrange import derive, zero_root_multiplicity
 from rfsea_gen.topology import LAPLACE, identifier_problem, load, loads
 
-from harness import DERIVE, SHIPPED
+from harness import DERIVE, PAPER, SHIPPED
 from topologies import ONE_MASS, ROTARY, screw, small
 
 RFSEA = (DERIVE / "rfsea.toml").read_text()
@@ -33,8 +33,24 @@ def _error(text):
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_files_load(name):
+    """Every shipped file loads under its own name, with an estimated input and
+    a model on its own coordinates."""
     top = load(DERIVE / f"{name}.toml")
     assert top.name == name
+    coordinates = {c.name for c in top.coordinates}
+    assert {str(u.acts_on) for u in top.inputs} <= coordinates
+    assert [u.name for u in top.inputs if u.estimated]
+    assert set(top.independent) | set(top.measured) <= coordinates
+
+
+def test_the_paper_topologies_are_shipped():
+    """The paper's tests run on PAPER: a rename in derive/ must not empty them."""
+    assert set(PAPER) <= set(SHIPPED)
+
+
+@pytest.mark.parametrize("name", PAPER)
+def test_paper_files_have_the_papers_coordinates(name):
+    top = load(DERIVE / f"{name}.toml")
     assert {c.name for c in top.coordinates} == {"theta_m", "x_s", "x_l"}
     assert [u.name for u in top.inputs] == ["tau_m", "F_ext"]
     assert [u.name for u in top.inputs if u.estimated] == ["F_ext"]

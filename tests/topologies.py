@@ -806,3 +806,85 @@ def two_node_gear():
 
 
 __all__ += ["two_node_gear"]
+
+
+# A link hanging on a series spring, held away from the origin: at theta_l the
+# motor angle PENDULUM_SEA_HELD(theta_l) deflects the spring just enough to hold
+# the link against gravity, with the holding torque K_s*(theta_m - theta_l).
+# ``massless=True`` splits the spring in two around a node q_h without inertia
+# (springs 2*K_s in series: the same stiffness).
+_PENDULUM_SEA = """
+[topology]
+name = "{name}"
+description = "a link hanging on a series spring, held away from the origin"
+[parameters]
+J_m = {{ value = {J_m!r}, unit = "kg*m^2", description = "rotor inertia" }}
+B_m = {{ value = 0.05, unit = "N*m*s", description = "rotor friction" }}
+K_s = {{ value = {K_s!r}, unit = "N*m", description = "series spring" }}
+J_l = {{ value = 0.02, unit = "kg*m^2", description = "link inertia" }}
+m = {{ value = 1.2, unit = "kg", description = "link mass" }}
+l = {{ value = 0.3, unit = "m", description = "axis to the centre of mass" }}
+g = {{ value = 9.81, unit = "m/s^2", description = "gravity", fixed = true }}
+B_l = {{ value = 0.02, unit = "N*m*s", description = "link friction" }}
+[coordinates]
+theta_m = {{ unit = "rad", description = "motor angle" }}
+{node}theta_l = {{ unit = "rad", description = "link angle from hanging" }}
+[energy]
+kinetic = "1/2*J_m*diff(theta_m)^2 + 1/2*(J_l + m*l^2)*diff(theta_l)^2"
+potential = "{spring} - m*g*l*cos(theta_l)"
+dissipation = "1/2*B_m*diff(theta_m)^2 + 1/2*B_l*diff(theta_l)^2"
+[inputs]
+tau_m = {{ unit = "N*m", acts_on = "theta_m", description = "motor torque" }}
+tau_e = {{ unit = "N*m", acts_on = "theta_l", estimated = true, description = "external torque" }}
+[model]
+independent = [{independent}]
+measured = ["theta_m", "theta_l"]
+operating_point = {{ theta_m = {theta_m!r}, {node_point}theta_l = {theta_l!r} }}
+[observer]
+sample_time = {sample_time!r}
+[observer.sensors.theta_m]
+range = 6.283185307179586
+counts = 65536
+[observer.sensors.theta_l]
+range = 6.283185307179586
+counts = 65536
+[observer.noise.random_walk]
+tau_e = 10.0
+[observer.noise.input]
+tau_m = 1.0e-6
+"""
+
+#: the pendulum SEA's link: m*g*l (N*m) and its inertia about the axis (kg*m^2)
+PENDULUM_SEA_GRAVITY = 1.2 * 9.81 * 0.3
+PENDULUM_SEA_INERTIA = 0.02 + 1.2 * 0.3 ** 2
+
+
+def pendulum_sea_held(theta_l, K_s=300.0):
+    """The motor angle that holds the pendulum SEA's link at ``theta_l``."""
+    import math
+    return theta_l + PENDULUM_SEA_GRAVITY * math.sin(theta_l) / K_s
+
+
+def pendulum_sea(theta_l=0.5, J_m=0.01, K_s=300.0, sample_time=1e-3, massless=False,
+                 name="pendulum_sea"):
+    """The pendulum SEA held at ``theta_l`` (rad; see above): by hand, with
+    ``J_a = J_l + m l^2``::
+
+        J_m theta_m'' = tau_m - B_m theta_m' - K_s (theta_m - theta_l)
+        J_a theta_l'' = tau_e - B_l theta_l' + K_s (theta_m - theta_l) - m g l sin(theta_l)
+
+    Its fast mode is about ``sqrt(K_s (1/J_m + 1/J_a))``: a small ``J_m`` makes
+    it need Runge-Kutta sub-steps."""
+    spring = ("1/2*(2*K_s)*(theta_m - q_h)^2 + 1/2*(2*K_s)*(q_h - theta_l)^2" if massless
+              else "1/2*K_s*(theta_m - theta_l)^2")
+    theta_m = float(pendulum_sea_held(theta_l, K_s))
+    return _PENDULUM_SEA.format(
+        name=name, J_m=J_m, K_s=K_s, sample_time=sample_time, spring=spring,
+        theta_l=float(theta_l), theta_m=theta_m,
+        node_point=f"q_h = {(theta_m + theta_l) / 2!r}, " if massless else "",
+        node='q_h = { unit = "rad", description = "spring midpoint (no inertia)" }\n'
+        if massless else "",
+        independent='"theta_m", "q_h", "theta_l"' if massless else '"theta_m", "theta_l"')
+
+
+__all__ += ["PENDULUM_SEA_GRAVITY", "PENDULUM_SEA_INERTIA", "pendulum_sea_held", "pendulum_sea"]
