@@ -61,7 +61,8 @@ GENERATED = ROOT / "generated"
 def m4f_row(name, real, work):
     gcc = shutil.which("arm-none-eabi-gcc")
     src = work / f"fw_{real}.c"
-    src.write_text(_wrappers(name, real))
+    controller = (GENERATED / name / f"{name}_control.h").exists()
+    src.write_text(_wrappers(name, real, controller))
     obj = work / f"fw_{real}.o"
     flags = [f for f in M4F if f != "-Werror" and f != "-Wdouble-promotion"]
     subprocess.run([gcc, *flags, f"-I{GENERATED / name}", "-c", str(src), "-o",
@@ -70,9 +71,10 @@ def m4f_row(name, real, work):
     symbols = _symbols("arm-none-eabi-nm", obj)
     sections = _sections("arm-none-eabi-size", obj)
     stack = _stack(work)
+    # a topology without a controller has no control step: its columns are 0
+    ctl = (symbols["fw_ctl_step"][1], stack["fw_ctl_step"]) if controller else (0, 0)
     return (symbols["fw_kf_step"][1], stack["fw_kf_step"], symbols["fw_efo_step"][1],
-            stack["fw_efo_step"], symbols["fw_ctl_step"][1], stack["fw_ctl_step"],
-            sections.get(".text", 0), sections.get(".rodata", 0))
+            stack["fw_efo_step"], *ctl, sections.get(".text", 0), sections.get(".rodata", 0))
 
 
 def host_rate(name, real, work, module):
