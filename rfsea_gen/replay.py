@@ -9,7 +9,9 @@ a replay shows what the firmware would have estimated from the same samples:
 
 * ``kf``: ``KalmanFilter``: per sample, ``update`` with the measured
   coordinates, then ``predict`` with the known inputs (what ``step`` does);
-* ``efo``: ``ExternalForceObserver.step`` with the measured coordinates;
+* ``efo``: ``ExternalForceObserver.step`` with the measured coordinates
+  (both on the deviations from the operating point, ``Y0`` and ``U0``, when
+  the model is linearised about one);
 * ``ekf``: ``ExtendedKalmanFilter`` (a nonlinear model's), ``update`` then
   ``predict`` as the KF, on the log's values as they are (the EKF works in
   absolute values).
@@ -178,7 +180,11 @@ def replay(actuator, log: Log, reference: str | None = None, progress=None) -> R
     n, n_e = log.t.size, len(states)
     est = {name: np.empty((n, n_e)) for name in present}
     status = {name: np.zeros(n, dtype=int) for name in present}
-    rows_u, rows_y = u.tolist(), y.tolist()
+    # the KF and the EFO are linearised about the operating point: they read the
+    # deviations from it (Y0, U0); the EKF reads the log as it is
+    rows_u = (u - getattr(module, "U0", 0.0)).tolist()
+    rows_y = (y - getattr(module, "Y0", 0.0)).tolist()
+    raw_u, raw_y = u.tolist(), y.tolist()
     for chunk in chunked(n, progress, f"replay {actuator.name}"):
         for k in chunk:
             kf.status = 0   # per-sample flags; no effect on the estimates
@@ -193,9 +199,9 @@ def replay(actuator, log: Log, reference: str | None = None, progress=None) -> R
                 status["efo"][k] = efo.status
             if ekf is not None:
                 ekf.status = 0
-                ekf.update(*rows_y[k])
+                ekf.update(*raw_y[k])
                 est["ekf"][k] = [ekf.x[i] for i in ekf_states]
-                ekf.predict(*rows_u[k])
+                ekf.predict(*raw_u[k])
                 status["ekf"][k] = ekf.status
     _check_finite(log, est)
     first = module.ESTIMATED[0]

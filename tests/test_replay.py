@@ -329,3 +329,30 @@ def test_outputs_never_replace_what_is_not_a_regular_file(fsea_log, tmp_path, ca
     assert main(["replay", str(DERIVE / "fsea.toml"), str(fsea_log), "--out", str(fifo)]) == 2
     assert "cannot write: not a regular file" in capsys.readouterr().err
     assert not fifo.is_file() and fifo.exists()
+
+
+@pytest.mark.slow
+def test_a_model_held_at_an_operating_point_replays_its_deviations(tmp_path):
+    """A pendulum SEA held at 0.5 rad: its log holds the absolute angles and the
+    holding torque; the KF and the EFO read the deviations from the point (Y0,
+    U0), the EKF the log as it is, and all three follow the nonlinear plant's
+    force as in the simulation of the same run."""
+    from rfsea_gen.simulate import Case, simulate
+    from topologies import pendulum_sea
+
+    path = tmp_path / "pendulum_sea.toml"
+    path.write_text(pendulum_sea())
+    act = rfsea_gen.load(path)
+    case = Case("swing", "a swing", force_amplitude=0.5, force_hz=0.6,
+                torque_amplitude=0.02, torque_hz=3.0, duration=3.0, settle=0.0)
+    sim = simulate(act.observers, act.model, case, derivation=act.derivation)
+    module = observer_module(act)
+    assert abs(module.U0[0]) > 1.0 and abs(module.Y0[1] - 0.5) < 1e-12   # held at 0.5 rad
+    absolute = sim.measurements + module.Y0
+    torque = case.torque(sim.t) + module.U0[0]
+    columns = {"tau_m": torque, "theta_m": absolute[:, 0], "theta_l": absolute[:, 1],
+               "F_true": sim.true_force}
+    log = log_for(act, write_log(act, tmp_path, sim.t, columns))
+    result = replay(act, log, "F_true")
+    for name, simulated in (("kf", sim.rms.kf), ("efo", sim.rms.efo), ("ekf", sim.ekf_rms)):
+        assert result.observers[name].errors.rms == pytest.approx(simulated, rel=1e-6), name
