@@ -32,6 +32,8 @@ BOUND_MARGIN = 8.0
 #: Bounds are no larger than this, so the float build holds their squares (the
 #: generated code compares x * x with the square of the bound).
 _LARGEST_BOUND = 1e19
+#: The largest float: a product of squared bounds beyond it is infinite in float.
+_FLOAT_MAX = float(np.finfo(np.float32).max)
 #: Coefficients this far below the largest of their row (each measurement
 #: weighted by its sensor step) are the rounding noise of exact zeros.
 _NOISE = 1e-9
@@ -219,6 +221,7 @@ def ekf_bounds(designs: Designs) -> np.ndarray:
     filter linearised at its start to (as :func:`state_bounds` for the KF)."""
     e = designs.ekf
     _, limits = _sensor_scales(designs)
+    limits = limits + np.abs(e.y0)      # a sample's deviation from the start's
     gain = e.gain0
     phi = e.F0 @ (np.eye(e.n) - gain @ e.H0)
     bound = BOUND_MARGIN * _l1_gain(phi, e.F0 @ gain) @ limits
@@ -229,7 +232,7 @@ def _ekf_context(designs: Designs, derivation) -> dict | None:
     """The extended Kalman filter, printed: its programmes (CasADi's instructions)
     and constants (None for a model without one)."""
     from .ekf import pack, packed_pairs
-    from .instructions import BINARY, programme
+    from .instructions import BINARY, INLINE, programme
 
     e = designs.ekf
     if e is None:
@@ -237,9 +240,7 @@ def _ekf_context(designs: Designs, derivation) -> dict | None:
     bound = ekf_bounds(designs)
     pairs = packed_pairs(e.n)
     predict, update = programme(e.predict), programme(e.update)
-    inline = {"input", "output", "const", "assign", "neg", "sq", "twice", "inv", "sign",
-              "add", "sub", "mul", "div", "fmin", "fmax"}
-    used = sorted({row[0] for prog in (predict, update) for row in prog["code"]} - inline)
+    used = sorted({row[0] for prog in (predict, update) for row in prog["code"]} - INLINE)
     units = [comment_text(u) for u in e.state_units]
     start = ", ".join(f"{s} = {v:.6g} {u}" for s, v, u in zip(e.states, e.x0, units)
                       if v) or "every state zero"
@@ -258,7 +259,8 @@ def _ekf_context(designs: Designs, derivation) -> dict | None:
         # each stored covariance entry, with the stored indices of its variances
         "packed": [{"index": k, "row": i, "col": j, "diagonal": i == j,
                     "ii": pairs.index((i, i)), "jj": pairs.index((j, j)),
-                    "bound_square": _both(bound[i] * bound[i])}
+                    "bound_square": _both(bound[i] * bound[i]),
+                    "may_overflow": bool(4.0 * (bound[i] * bound[j]) ** 2 > _FLOAT_MAX)}
                    for k, (i, j) in enumerate(pairs)],
         "predict_programme": predict, "update_programme": update, "functions": used,
         "binary": sorted(set(BINARY.values()) & set(used)),

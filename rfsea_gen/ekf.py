@@ -178,15 +178,20 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     whose process and measurement noise the filter takes), ``spec`` the
     ``[observer]`` settings, ``fail(key, message)`` raises a file's error.
 
+    The sub-steps are chosen for the fastest mode of the linearisation at the
+    start: a model that stiffens away from it (a hardening spring) may need
+    more where it swings; give a shorter sample time then.
+
     Raises
     ------
     NoEKF
         When the model has coordinates without inertia (no acceleration to
-        integrate), is not detectable at its start point, or has a mode too
-        fast for the sample rate.
+        integrate), has no stabilising Riccati solution at its start point,
+        has a mode too fast for the sample rate, process noise written for
+        other states, or an operation or constant the generated code cannot
+        spell.
     """
     from . import numeric
-    from .instructions import unsupported
     from .model import massless_coordinates
     from .observers import _covariances, van_loan
 
@@ -207,9 +212,7 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     y = numeric.outputs(d)(x, values)
     x0, u0 = _start(d)
     A0 = _evaluate(ca.jacobian(xdot, x), x, u, x0, u0)
-    rate = float(np.max(np.abs(np.linalg.eigvals(A0)), initial=0.0))
-    substeps = max(1, ceil(T * rate / RK4_REACH))
-    fastest_hz = rate / (2 * np.pi)
+    substeps, fastest_hz = _substeps(A0, T)
     if substeps > MAX_SUBSTEPS:
         raise NoEKF(f"the mode at {fastest_hz:.4g} Hz needs {substeps} Runge-Kutta sub-steps "
                     f"per sample of {T:g} s (at most {MAX_SUBSTEPS}): sample faster")
@@ -225,13 +228,34 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     Qd = van_loan(A0, W, T)
     P0 = _steady_covariance(F0, H0, Qd, R, model.outputs)
     predict, update, step = _functions(x, u, phi, F, y, H, Qd, R, n, len(d.estimated))
-    missing = unsupported(predict) | unsupported(update)
-    if missing:
-        raise NoEKF(f"the model's equations use CasADi operations {sorted(missing)} that the "
-                    "generated code cannot spell")
+    _check_printable(predict, update)
     return EKFDesign(T, substeps, tuple(d.states), tuple(d.state_units), tuple(d.inputs),
                      tuple(d.outputs), tuple(d.estimated), x0, u0, y0, P0, F0, H0, Qd, R,
                      fastest_hz, predict, update, step)
+
+
+def _check_printable(*functions) -> None:
+    """:class:`NoEKF` unless the generated code can spell every instruction and
+    constant of ``functions`` (in float too)."""
+    from .instructions import operation_names, programme, unsupported
+
+    missing = set().union(*(unsupported(f) for f in functions))
+    if missing:
+        raise NoEKF(f"the model's equations use CasADi operations "
+                    f"({', '.join(operation_names(missing))}) that the generated code cannot "
+                    "spell")
+    for f in functions:
+        try:
+            programme(f)
+        except ValueError as err:      # a constant beyond single precision
+            raise NoEKF(f"{err} in {f.name()}: the float build could not hold it") from None
+
+
+def _substeps(A0, T: float) -> tuple[int, float]:
+    """The RK4 sub-steps per sample for the fastest mode of ``A0``, and its frequency
+    in Hz (see :data:`RK4_REACH`)."""
+    rate = float(np.max(np.abs(np.linalg.eigvals(A0)), initial=0.0))
+    return max(1, ceil(T * rate / RK4_REACH)), rate / (2 * np.pi)
 
 
 def _start(d):
@@ -253,9 +277,10 @@ def _steady_covariance(F0, H0, Qd, R, outputs) -> np.ndarray:
     except (np.linalg.LinAlgError, ValueError):
         P = None
     if P is None or not np.all(np.isfinite(P)):
-        raise NoEKF(f"the model linearised at its start point is not detectable from "
-                    f"({', '.join(outputs)}): the extended Kalman filter's covariance "
-                    "would grow without bound")
+        raise NoEKF(f"the model linearised at its start point has no stabilising Riccati "
+                    f"solution with ({', '.join(outputs)}) measured: a mode they do not "
+                    "see, or one the process noise does not reach, would make the extended "
+                    "Kalman filter's covariance grow without bound")
     return (P + P.T) / 2
 
 

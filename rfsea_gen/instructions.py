@@ -27,7 +27,8 @@ import casadi as ca
 
 from .printing import literal, literal_single
 
-__all__ = ["programme", "unsupported", "UNARY", "BINARY", "UnsupportedOperation"]
+__all__ = ["programme", "unsupported", "operation_names", "UNARY", "BINARY", "INLINE",
+           "UnsupportedOperation"]
 
 #: unary operations, by CasADi's code, and their names in the programme
 UNARY = {ca.OP_ASSIGN: "assign", ca.OP_NEG: "neg", ca.OP_EXP: "exp", ca.OP_LOG: "log",
@@ -39,6 +40,18 @@ UNARY = {ca.OP_ASSIGN: "assign", ca.OP_NEG: "neg", ca.OP_EXP: "exp", ca.OP_LOG: 
 BINARY = {ca.OP_ADD: "add", ca.OP_SUB: "sub", ca.OP_MUL: "mul", ca.OP_DIV: "div",
           ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow", ca.OP_ATAN2: "atan2",
           ca.OP_FMIN: "fmin", ca.OP_FMAX: "fmax"}
+
+
+#: the instructions the templates spell with operators (the others call a
+#: function of libm or Python's math, named after the instruction)
+INLINE = frozenset({"input", "output", "const", "assign", "neg", "sq", "twice", "inv", "sign",
+                    "add", "sub", "mul", "div", "fmin", "fmax"})
+
+
+def operation_names(codes) -> list:
+    """CasADi's names (``OP_LE`` -> ``le``) of operation codes, sorted."""
+    names = {getattr(ca, n): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
+    return sorted(names.get(c, str(c)) for c in codes)
 
 
 class UnsupportedOperation(ValueError):
@@ -70,6 +83,10 @@ def programme(function: ca.Function) -> dict:
     ------
     UnsupportedOperation
         For an operation outside :data:`UNARY` and :data:`BINARY`.
+    ValueError
+        For a sparse output (every entry must be written: densify it), or a
+        constant that overflows single precision
+        (:func:`~rfsea_gen.printing.literal_single`).
     """
     if not function.is_a("SXFunction"):
         function = function.expand()

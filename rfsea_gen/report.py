@@ -247,7 +247,8 @@ def _ekf_text(s: Section, designs) -> None:
     s.text(f"Extended Kalman filter on the nonlinear model, in absolute values: RK4 with "
            f"{e.substeps} sub-step(s) per sample (fastest mode at the start "
            f"{e.fastest_hz:.4g} Hz), Jacobians by CasADi's algorithmic differentiation, the "
-           "same process and measurement noise as the Kalman filter, scalar updates in "
+           "file's process noise for the full model and the Kalman filter's measurement "
+           "noise, scalar updates in "
            f"Joseph form. It starts at {start} at rest with the steady covariance of the "
            "filter linearised there; its standard deviations:")
     s.table(["state", "start", "standard deviation"],

@@ -171,7 +171,7 @@ TEMPLATE_NAMES = _words("""
     flag gains inputs kf len logs max measured np range ref self status tau u v x xi y zc
     zi zip INT32_C INT64_C int32_t int64_t uint32_t uint_least8_t
     ArithmeticError EKF_BOUND EKF_P0 EKF_QD EKF_R EKF_STATES EKF_SUBSTEPS EKF_U0 EKF_X0
-    ExtendedKalmanFilter P U0 Y0 ekf enumerate list math property
+    ExtendedKalmanFilter U0 Y0 cov ekf enumerate held list math property
 """)
 
 #: Names the generator itself uses (expressions, the Laplace variable, the

@@ -412,3 +412,21 @@ def test_a_linear_model_has_no_ekf_and_omits_none(tmp_path):
     module = _generated_module(tmp_path / "rotary_joint" / "rotary_joint_observer.py")
     assert "ekf" not in module.OMITTED and "ekf" not in module.OBSERVERS
     assert not hasattr(module, "ExtendedKalmanFilter") and "extended" not in module.__doc__
+
+
+def test_a_nonlinear_model_without_a_known_input_gets_an_importable_ekf(tmp_path):
+    """A passive joint (the pendulum without its motor torque): the EKF's predict
+    takes no input, in C and in Python."""
+    text = pendulum_sea(theta_l=0.0).replace(
+        'tau_m = { unit = "N*m", acts_on = "theta_m", description = "motor torque" }\n', "")
+    text = text.replace("[observer.noise.input]\ntau_m = 1.0e-6\n", "")
+    path = tmp_path / "passive_pendulum.toml"
+    path.write_text(text.replace('name = "pendulum_sea"', 'name = "passive_pendulum"'))
+    act = rfsea_gen.load(path)
+    assert act.model.inputs == () and act.observers.ekf is not None
+    act.write(tmp_path / "out")
+    module = _generated_module(tmp_path / "out" / "passive_pendulum"
+                               / "passive_pendulum_observer.py")
+    ekf = module.ExtendedKalmanFilter()
+    estimate = ekf.step(*module.Y0)
+    assert np.isfinite(estimate) and ekf.status == 0

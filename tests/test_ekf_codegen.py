@@ -425,7 +425,7 @@ FAULTS = {
     "beyond the limit": ("y", 1, "-2 limit", "STATUS_RANGE"),
     "nan input": ("u", 0, np.nan, "STATUS_INPUT"),
     "inf input": ("u", 0, np.inf, "STATUS_INPUT"),
-    "zero input": ("u", 0, 0.0, None),
+    "holding input": ("u", 0, "holding", None),
     "nan state": ("x", 1, np.nan, "STATUS_STATE"),
     "huge state": ("x", "estimate", 1e30, "STATUS_STATE"),
     "nan variance": ("P", 0, np.nan, "STATUS_STATE"),
@@ -458,6 +458,8 @@ def _fault_rows(act, module):
         slot = _slot(where, slot, ekf)
         if value == "-2 limit":
             value = -2 * float(module.LIMITS[slot])
+        elif value == "holding":
+            value = float(module.EKF_U0[slot])
         block = rows_of(u, y)
         block[0, 0] = INIT
         if where == "y":
@@ -520,8 +522,9 @@ def test_a_fault_gives_the_kalman_filters_status_in_c_and_python(rendered, fault
             # the update is skipped: the estimate is the prediction's
             assert out[k, 0] == out[k - 1, 2 + est], build
         if status == module.STATUS_INPUT:
-            # replaced by 0: the same step as with a zero input
-            np.testing.assert_array_equal(out[k, 2:], out[faulty["zero input"], 2:],
+            # replaced by the holding input (a zero deviation, as the KF's 0): the
+            # same step as with the holding input itself
+            np.testing.assert_array_equal(out[k, 2:], out[faulty["holding input"], 2:],
                                           err_msg=build)
         if status == module.STATUS_STATE:
             # a state or covariance corrupted between calls: the update restarts at

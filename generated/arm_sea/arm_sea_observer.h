@@ -666,7 +666,7 @@ ARM_SEA_INLINE arm_sea_real arm_sea_ekf_update(arm_sea_ekf_t *ekf, arm_sea_real 
               && ekf->P[8] * ekf->P[8] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[5] * ekf->P[14]
               && ekf->P[9] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[9] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
               && ekf->P[10] * ekf->P[10] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[9] * ekf->P[12]
-              && ekf->P[11] * ekf->P[11] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[9] * ekf->P[14]
+              && ARM_SEA_FINITE(ekf->P[11]) && ekf->P[11] * ekf->P[11] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[9] * ekf->P[14]
               && ekf->P[12] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[12] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
               && ekf->P[13] * ekf->P[13] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[12] * ekf->P[14]
               && ekf->P[14] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[14] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20))) {
@@ -1063,7 +1063,7 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
 {
     if (!ARM_SEA_FINITE(tau_m)) {
         ekf->status |= ARM_SEA_STATUS_INPUT;
-        tau_m = ARM_SEA_LIT(0.0, 0.0);
+        tau_m = ARM_SEA_LIT(0.0, 0.0);  /* the holding input */
     }
     {
         arm_sea_real w0_;
@@ -1994,7 +1994,7 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
               && Pn_[8] * Pn_[8] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[5] * Pn_[14]
               && Pn_[9] > ARM_SEA_LIT(0.0, 0.0) && Pn_[9] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
               && Pn_[10] * Pn_[10] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[9] * Pn_[12]
-              && Pn_[11] * Pn_[11] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[9] * Pn_[14]
+              && ARM_SEA_FINITE(Pn_[11]) && Pn_[11] * Pn_[11] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[9] * Pn_[14]
               && Pn_[12] > ARM_SEA_LIT(0.0, 0.0) && Pn_[12] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
               && Pn_[13] * Pn_[13] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[12] * Pn_[14]
               && Pn_[14] > ARM_SEA_LIT(0.0, 0.0) && Pn_[14] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20))) {

@@ -270,16 +270,17 @@ EKF_R = np.array([
 EKF_BOUND = np.array([9492544.066197943, 920943.4095931234, 3447424248.8775325, 362451854.7975539, 12438661497.161476, ])
 
 _EKF_X0 = EKF_X0.tolist()
+_EKF_U0 = EKF_U0.tolist()
 _EKF_P0 = [2.3933258823532785e-08, 1.0131042869676115e-11, 1.1976337421039225e-05, 3.3180132972773412e-09, 7.255059710113873e-08, 5.238150997094096e-11, 1.1018214446777115e-08, 1.9138908835296813e-08, 7.080091510912855e-07, 0.0123780042406635, 3.6929824102230466e-06, 0.00011521515327685909, 9.437693143068856e-06, 0.00043953492288749353, 0.029706880502433353, ]
 _EKF_BOUND = EKF_BOUND.tolist()
 #: (row, column) of each stored covariance entry: the upper triangle, row by row
 _EKF_PAIRS = [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (1, 1), (1, 2), (1, 3), (1, 4), (2, 2), (2, 3), (2, 4), (3, 3), (3, 4), (4, 4), ]
-#: the stored index of each variance P[i, i]
+#: the stored index of each variance (the diagonal of the covariance)
 _EKF_DIAGONAL = [0, 5, 9, 12, 14, ]
 
 
-def _ekf_predict(x, P, u):
-    """CasADi's ekf_predict: (x[k|k], P, u) -> (x[k+1|k], P), P packed."""
+def _ekf_predict(x, cov, u):
+    """CasADi's ekf_predict: (x[k|k], covariance, u) -> (x[k+1|k], covariance), packed."""
     x_next = [0.0] * 5
     P_next = [0.0] * 15
     w0 = x[0]
@@ -484,7 +485,7 @@ def _ekf_predict(x, P, u):
     w19 = w19 + w13
     w19 = w1 * w19
     w19 = w26 + w19
-    w13 = P[0]
+    w13 = cov[0]
     w34 = w19 * w13
     w2 = 200.0
     w6 = -0.001
@@ -512,7 +513,7 @@ def _ekf_predict(x, P, u):
     w0 = w27 * w14
     w2 = w2 + w0
     w2 = w1 * w2
-    w0 = P[1]
+    w0 = cov[1]
     w15 = w2 * w0
     w34 = w34 + w15
     w15 = 16.666666666666668
@@ -550,7 +551,7 @@ def _ekf_predict(x, P, u):
     w35 = w26 - w35
     w9 = w9 + w35
     w9 = w1 * w9
-    w36 = P[2]
+    w36 = cov[2]
     w37 = w9 * w36
     w34 = w34 + w37
     w37 = 0.10000000000000002
@@ -563,25 +564,25 @@ def _ekf_predict(x, P, u):
     w27 = w27 * w38
     w27 = w37 + w27
     w27 = w1 * w27
-    w39 = P[3]
+    w39 = cov[3]
     w25 = w27 * w39
     w34 = w34 + w25
     w25 = 4.166666666666667e-08
-    w40 = P[4]
+    w40 = cov[4]
     w41 = w25 * w40
     w34 = w34 + w41
     w41 = w34 * w19
     w42 = w19 * w0
-    w43 = P[5]
+    w43 = cov[5]
     w44 = w2 * w43
     w42 = w42 + w44
-    w44 = P[6]
+    w44 = cov[6]
     w45 = w9 * w44
     w42 = w42 + w45
-    w45 = P[7]
+    w45 = cov[7]
     w46 = w27 * w45
     w42 = w42 + w46
-    w46 = P[8]
+    w46 = cov[8]
     w47 = w25 * w46
     w42 = w42 + w47
     w47 = w42 * w2
@@ -589,13 +590,13 @@ def _ekf_predict(x, P, u):
     w47 = w19 * w36
     w48 = w2 * w44
     w47 = w47 + w48
-    w48 = P[9]
+    w48 = cov[9]
     w49 = w9 * w48
     w47 = w47 + w49
-    w49 = P[10]
+    w49 = cov[10]
     w50 = w27 * w49
     w47 = w47 + w50
-    w50 = P[11]
+    w50 = cov[11]
     w51 = w25 * w50
     w47 = w47 + w51
     w51 = w47 * w9
@@ -605,10 +606,10 @@ def _ekf_predict(x, P, u):
     w51 = w51 + w52
     w52 = w9 * w49
     w51 = w51 + w52
-    w52 = P[12]
+    w52 = cov[12]
     w53 = w27 * w52
     w51 = w51 + w53
-    w53 = P[13]
+    w53 = cov[13]
     w54 = w25 * w53
     w51 = w51 + w54
     w54 = w51 * w27
@@ -620,7 +621,7 @@ def _ekf_predict(x, P, u):
     w19 = w19 + w9
     w27 = w27 * w53
     w19 = w19 + w27
-    w27 = P[14]
+    w27 = cov[14]
     w9 = w25 * w27
     w19 = w19 + w9
     w25 = w25 * w19
@@ -1125,13 +1126,13 @@ def _ekf_predict(x, P, u):
     return x_next, P_next
 
 
-def _ekf_update(x, P, y):
-    """CasADi's ekf_update: (x[k|k-1], P, y) -> (x[k|k], P), P packed."""
+def _ekf_update(x, cov, y):
+    """CasADi's ekf_update: (x[k|k-1], covariance, y) -> (x[k|k], covariance), packed."""
     x_filtered = [0.0] * 5
     P_filtered = [0.0] * 15
     w0 = x[0]
     w1 = 9032.972622590642
-    w2 = P[0]
+    w2 = cov[0]
     w3 = w1 * w2
     w4 = 81594594.40047206
     w4 = w4 * w2
@@ -1146,7 +1147,7 @@ def _ekf_update(x, P, y):
     w7 = 144527.56196145026
     w8 = w1 * w3
     w8 = w5 - w8
-    w9 = P[1]
+    w9 = cov[1]
     w10 = w8 * w9
     w11 = w8 * w2
     w12 = w1 * w9
@@ -1158,7 +1159,7 @@ def _ekf_update(x, P, y):
     w10 = w10 + w14
     w14 = w7 * w10
     w15 = 20888216166.520847
-    w16 = P[5]
+    w16 = cov[5]
     w17 = w13 * w9
     w16 = w16 - w17
     w17 = w13 * w2
@@ -1187,12 +1188,12 @@ def _ekf_update(x, P, y):
     w19 = w19 + w0
     x_filtered[1] = w19
     w19 = x[2]
-    w0 = P[2]
+    w0 = cov[2]
     w21 = w1 * w0
     w21 = w21 / w4
     w22 = w21 * w6
     w19 = w19 + w22
-    w22 = P[6]
+    w22 = cov[6]
     w23 = w1 * w21
     w24 = w23 * w9
     w24 = w22 - w24
@@ -1208,12 +1209,12 @@ def _ekf_update(x, P, y):
     w19 = w19 + w27
     x_filtered[2] = w19
     w19 = x[3]
-    w27 = P[3]
+    w27 = cov[3]
     w28 = w1 * w27
     w28 = w28 / w4
     w29 = w28 * w6
     w19 = w19 + w29
-    w29 = P[7]
+    w29 = cov[7]
     w30 = w1 * w28
     w31 = w30 * w9
     w31 = w29 - w31
@@ -1229,12 +1230,12 @@ def _ekf_update(x, P, y):
     w19 = w19 + w34
     x_filtered[3] = w19
     w19 = x[4]
-    w34 = P[4]
+    w34 = cov[4]
     w35 = w1 * w34
     w35 = w35 / w4
     w6 = w35 * w6
     w19 = w19 + w6
-    w6 = P[8]
+    w6 = cov[8]
     w1 = w1 * w35
     w9 = w1 * w9
     w9 = w6 - w9
@@ -1351,7 +1352,7 @@ def _ekf_update(x, P, y):
     w20 = w20 * w4
     w5 = w5 + w20
     P_filtered[8] = w5
-    w5 = P[9]
+    w5 = cov[9]
     w0 = w23 * w0
     w5 = w5 - w0
     w0 = w25 * w23
@@ -1367,7 +1368,7 @@ def _ekf_update(x, P, y):
     w22 = w26 * w26
     w5 = w5 + w22
     P_filtered[9] = w5
-    w5 = P[10]
+    w5 = cov[10]
     w22 = w23 * w27
     w5 = w5 - w22
     w22 = w25 * w30
@@ -1381,7 +1382,7 @@ def _ekf_update(x, P, y):
     w22 = w26 * w33
     w5 = w5 + w22
     P_filtered[10] = w5
-    w5 = P[11]
+    w5 = cov[11]
     w23 = w23 * w34
     w5 = w5 - w23
     w25 = w25 * w1
@@ -1395,7 +1396,7 @@ def _ekf_update(x, P, y):
     w26 = w26 * w4
     w5 = w5 + w26
     P_filtered[11] = w5
-    w5 = P[12]
+    w5 = cov[12]
     w27 = w30 * w27
     w5 = w5 - w27
     w27 = w32 * w30
@@ -1411,7 +1412,7 @@ def _ekf_update(x, P, y):
     w29 = w33 * w33
     w5 = w5 + w29
     P_filtered[12] = w5
-    w5 = P[13]
+    w5 = cov[13]
     w30 = w30 * w34
     w5 = w5 - w30
     w32 = w32 * w1
@@ -1425,7 +1426,7 @@ def _ekf_update(x, P, y):
     w33 = w33 * w4
     w5 = w5 + w33
     P_filtered[13] = w5
-    w5 = P[14]
+    w5 = cov[14]
     w34 = w1 * w34
     w5 = w5 - w34
     w2 = w2 * w1
@@ -1444,20 +1445,22 @@ def _ekf_update(x, P, y):
     return x_filtered, P_filtered
 
 
-def _ekf_within(x, P):
+def _ekf_within(x, cov):
     """Every state within its bound about the start, every variance positive and
     within its state's bound squared, every covariance within twice the
     geometric mean of its variances (False for NaN)."""
     if len(x) != 5 or not all(abs(v - s) <= b for v, s, b in zip(x, _EKF_X0, _EKF_BOUND)):
         return False
-    return all((0.0 < P[k] <= _EKF_BOUND[i] ** 2) if i == j else
-               P[k] * P[k] <= 4.0 * P[_EKF_DIAGONAL[i]] * P[_EKF_DIAGONAL[j]]
+    return all((0.0 < cov[k] <= _EKF_BOUND[i] ** 2) if i == j else
+               math.isfinite(cov[k]) and
+               cov[k] * cov[k] <= 4.0 * cov[_EKF_DIAGONAL[i]] * cov[_EKF_DIAGONAL[j]]
                for k, (i, j) in enumerate(_EKF_PAIRS))
 
 
 class ExtendedKalmanFilter:
     """Extended Kalman filter on the nonlinear model, in absolute values; ``x``
-    is x[k|k-1] between calls and ``P`` its covariance (stored packed)."""
+    is x[k|k-1] between calls and ``covariance`` its covariance (``_P`` stores its
+    upper triangle, row by row, as the C struct's ``P``)."""
 
     def __init__(self):
         self.reset()
@@ -1469,12 +1472,12 @@ class ExtendedKalmanFilter:
         self.status = 0
 
     @property
-    def P(self):
-        """The covariance, as a symmetric matrix."""
-        P = np.zeros((5, 5))
+    def covariance(self):
+        """The covariance of x, as a symmetric matrix."""
+        full = np.zeros((5, 5))
         for v, (i, j) in zip(self._P, _EKF_PAIRS):
-            P[i, j] = P[j, i] = v
-        return P
+            full[i, j] = full[j, i] = v
+        return full
 
     def update(self, theta_m, theta_l):
         """Correct with the samples at k; returns the estimate of tau_ext at k
@@ -1497,16 +1500,17 @@ class ExtendedKalmanFilter:
     def predict(self, tau_m):
         """Propagate to k+1 with the input held over the sample; restart at the
         start (with STATUS_STATE) when the state or covariance leaves its bounds."""
-        u = [float(v) for v in (tau_m, )]
+        u = [float(tau_m), ]
         if not all(math.isfinite(v) for v in u):
+            # the holding input: what a zero deviation is to the linear KF
             self.status |= STATUS_INPUT
-            u = [v if math.isfinite(v) else 0.0 for v in u]
+            u = [v if math.isfinite(v) else held for v, held in zip(u, _EKF_U0)]
         try:
-            x, P = _ekf_predict(self.x, self._P, u)
+            x, cov = _ekf_predict(self.x, self._P, u)
         except (ArithmeticError, ValueError):
-            x, P = [math.nan], []
-        if _ekf_within(x, P):
-            self.x, self._P = x, P
+            x, cov = [math.nan], []
+        if _ekf_within(x, cov):
+            self.x, self._P = x, cov
             return
         status = self.status | STATUS_STATE
         self.reset()
