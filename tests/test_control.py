@@ -538,14 +538,16 @@ def test_generated_python_controller_matches_the_simulation(control_setup, close
     assert c.step(float("nan"), 0.0, 0.0) == c.tau and c.status == module.STATUS_INVALID
 
 
+#: the shipped topologies with a controller, hence a control header (test_emit
+#: checks that the others have none)
+WITH_CONTROL = [n for n in SHIPPED if (GENERATED / n / f"{n}_control.h").exists()]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", SHIPPED)
-def test_generated_headers_compile_together(tmp_path, shipped_actuator, name):
+@pytest.mark.parametrize("name", WITH_CONTROL)
+def test_generated_headers_compile_together(tmp_path, name):
     """The control header works alone and beside the observer header, included twice,
-    in double and in float (a topology without a controller has no control header)."""
-    if shipped_actuator(name).controller is None:
-        assert not (GENERATED / name / f"{name}_control.h").exists()
-        pytest.skip(f"{name} has no controller, so no control header")
+    in double and in float."""
     for real in ("double", "float"):
         together = (f'#include "{name}_observer.h"\n#include "{name}_control.h"\n'
                     f'#include "{name}_control.h"\n'

@@ -148,13 +148,22 @@ def test_m4f_object_calls_nothing(m4f_objects, name):
     assert undefined == [], f"calls into libraries: {undefined}"
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+#: the shipped topologies whose observer header has an extended Kalman filter
+#: (a nonlinear model's)
+WITH_EKF = [n for n in SHIPPED
+            if "_ekf_step(" in (GENERATED / n / f"{n}_observer.h").read_text()]
+
+
+def test_a_shipped_topology_has_an_ekf():
+    assert WITH_EKF
+
+
+@pytest.mark.parametrize("name", WITH_EKF)
 def test_m4f_ekf_calls_only_the_float_libm_functions_it_uses(m4f_objects, name):
     """The float EKF calls sinf, cosf, tanhf ... of its model (from libm, hence
     -lm), no double function (sin, __aeabi_d*), nothing else."""
     obj = m4f_objects[name] / "ekf.o"
-    if not obj.exists():
-        pytest.skip(f"{name} has no extended Kalman filter (a linear model)")
+    assert obj.exists()
     undefined = _undefined(obj)
     used = _float_libm(name)
     assert used, "an EKF of a nonlinear model calls a nonlinear function"
