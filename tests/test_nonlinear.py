@@ -493,7 +493,10 @@ def test_the_header_and_the_context_say_where_the_model_was_linearised(tmp_path,
     said = ("nonlinear, linearised about the operating point theta = 0.5 rad (held by tau_a = "
             f"{1.2 * 9.81 * 0.3 * np.cos(0.5):.6g} N*m); states, inputs and measurements are "
             "deviations from that point")
-    assert f" * Model: {said}; sample time" in header
+    # the comment wraps the sentence: compare its words
+    comment = " ".join(header.split(" * Model: ", 1)[1].split("\n *\n", 1)[0].replace(
+        "\n * ", " ").split())
+    assert comment.startswith(f"{said}; sample time")
     context = json.loads((folder / "pendulum_context.json").read_text())["context"]
     assert context["linearisation"] == said and context["linear"] is False
 

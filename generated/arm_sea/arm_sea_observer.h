@@ -3,7 +3,9 @@
  *
  * Rotary SEA lifting an arm against gravity, with Coulomb friction on the motor
  * Topology file arm_sea.toml, sha256 38185cffdc1795296d7b5971f29b4940443144a32014f52a9d75bf01c5d574f3
- * Model: nonlinear, linearised about the operating point theta_m = 0 rad, theta_l = 0 rad (held by tau_m = 0 N*m); states, inputs and measurements are deviations from that point; sample time 0.001 s (1000.0 Hz).
+ * Model: nonlinear, linearised about the operating point theta_m = 0 rad,
+ * theta_l = 0 rad (held by tau_m = 0 N*m); states, inputs and measurements are
+ * deviations from that point; sample time 0.001 s (1000.0 Hz).
  *
  * Observers of the external force:
  *   - a steady-state Kalman filter in filtered (current-estimate) form, on the
@@ -37,8 +39,9 @@
  *   every 0.001 s, with the samples of this period and the input held over it:
  *     F_kf  = arm_sea_kf_step(&kf, tau_m, theta_m, theta_l);
  *     F_efo = arm_sea_efo_step(&efo, theta_m, theta_l);
- *     F_ekf = arm_sea_ekf_step(&ekf, tau_m, theta_m, theta_l);   (after arm_sea_ekf_t ekf; arm_sea_ekf_init(&ekf);
- *       the EKF takes the absolute inputs and samples)
+ *     F_ekf = arm_sea_ekf_step(&ekf, tau_m, theta_m, theta_l);
+ *       (after arm_sea_ekf_t ekf; arm_sea_ekf_init(&ekf); the EKF takes the absolute
+ *       inputs and samples)
  *   (arm_sea_kf_update then arm_sea_kf_predict is the same filter in two calls.)
  *
  * init_from starts at rest at the first samples (the filters' fixed point for
@@ -616,8 +619,9 @@ typedef struct {
     uint_least8_t status;
 } arm_sea_ekf_t;
 
-/* Start at the operating point at rest (every state zero),
- * with the linearised filter's steady covariance there. */
+/* Start at the operating point at rest, with the linearised filter's steady
+ * covariance there:
+ *   every state zero. */
 ARM_SEA_INLINE void arm_sea_ekf_init(arm_sea_ekf_t *ekf)
 {
     ekf->x[0] = ARM_SEA_LIT(0.0, 0.0);

@@ -4,7 +4,9 @@ Do not edit: change the topology file and run `rfsea-gen generate arm_sea.toml`.
 
 Rotary SEA lifting an arm against gravity, with Coulomb friction on the motor
 Topology file arm_sea.toml, sha256 38185cffdc1795296d7b5971f29b4940443144a32014f52a9d75bf01c5d574f3.
-Model: nonlinear, linearised about the operating point theta_m = 0 rad, theta_l = 0 rad (held by tau_m = 0 N*m); states, inputs and measurements are deviations from that point; sample time 0.001 s.
+Model: nonlinear, linearised about the operating point theta_m = 0 rad,
+theta_l = 0 rad (held by tau_m = 0 N*m); states, inputs and measurements are
+deviations from that point; sample time 0.001 s.
 
 State x (SI units): theta_m [rad], theta_l [rad], theta_m_dot [rad/s], theta_l_dot [rad/s], tau_ext [N*m].
 
