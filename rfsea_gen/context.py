@@ -169,10 +169,9 @@ def _point_context(derivation) -> dict | None:
     from . import numeric
     from .plant import operating_state
 
-    x, u = operating_state(derivation)
+    x, u = operating_state(derivation, augmented=True)
     values = [p.value for p in derivation.topology.parameters]
-    augmented = np.concatenate([x, np.zeros(len(derivation.estimated))])
-    y = np.asarray(numeric.outputs(derivation)(augmented, values), dtype=float).ravel()
+    y = np.asarray(numeric.outputs(derivation)(x, values), dtype=float).ravel()
     return {"outputs": [{"name": n, "value": _both(v)} for n, v in zip(derivation.outputs, y)],
             "inputs": [{"name": n, "value": _both(v)} for n, v in zip(derivation.inputs, u)]}
 

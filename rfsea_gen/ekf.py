@@ -193,6 +193,7 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     """
     from . import numeric
     from .model import massless_coordinates
+    from .plant import operating_state
     from .observers import _covariances, van_loan
 
     d = derivation
@@ -210,7 +211,7 @@ def design_ekf(derivation, model, spec, fail) -> EKFDesign:
     x, u = ca.SX.sym("x", n), ca.SX.sym("u", m)
     xdot = dynamics(x, u, values)
     y = numeric.outputs(d)(x, values)
-    x0, u0 = _start(d)
+    x0, u0 = operating_state(d, augmented=True)
     A0 = _evaluate(ca.jacobian(xdot, x), x, u, x0, u0)
     substeps, fastest_hz = _substeps(A0, T)
     if substeps > MAX_SUBSTEPS:
@@ -256,14 +257,6 @@ def _substeps(A0, T: float) -> tuple[int, float]:
     in Hz (see :data:`RK4_REACH`)."""
     rate = float(np.max(np.abs(np.linalg.eigvals(A0)), initial=0.0))
     return max(1, ceil(T * rate / RK4_REACH)), rate / (2 * np.pi)
-
-
-def _start(d):
-    """The operating point's augmented state at rest and its holding inputs."""
-    from .plant import operating_state
-
-    x, u = operating_state(d)
-    return np.concatenate([x, np.zeros(len(d.estimated))]), u
 
 
 def _evaluate(expression, x, u, x0, u0) -> np.ndarray:

@@ -219,14 +219,16 @@ def nonlinear_plant(derivation, observer_model: Model) -> NonlinearPlant:
     return replace(plant, offset=plant.measure(initial)[0])
 
 
-def operating_state(d) -> tuple[np.ndarray, np.ndarray]:
+def operating_state(d, augmented: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """``(x, u)``: the plant state ``[q; q']`` at rest at the derivation's operating
-    point (the origin without one) and the known inputs that hold it, at the
-    topology's parameter values."""
+    point (the origin without one), with ``augmented`` the estimated inputs
+    after it (zero: they never hold the point), and the known inputs that hold
+    it, at the topology's parameter values."""
     point = {str(k): float(v) for k, v in d.operating_point.items()}
     q = [point.get(c.name, 0.0) for c in d.independent_coordinates]
     held = {name: _holding_value(v, d) for name, v in d.holding.items()}
-    return (np.concatenate([q, np.zeros(len(q))]),
+    extra = len(d.estimated) if augmented else 0
+    return (np.concatenate([q, np.zeros(len(q) + extra)]),
             np.array([held.get(name, 0.0) for name in d.inputs]))
 
 
