@@ -36,7 +36,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-__all__ = ["ROOT", "DERIVE", "GENERATED", "SHIPPED", "WARNINGS", "LANGUAGES", "SYNTHETIC_STEPS",
+__all__ = ["ROOT", "DERIVE", "GENERATED", "SHIPPED", "NONLINEAR", "WARNINGS", "LANGUAGES", "SYNTHETIC_STEPS",
            "generated_module", "same", "tool", "compiler", "run", "Harness", "compile_harness",
            "run_binary", "read_rows", "write_rows", "relative_error", "python_run",
            "case2_columns", "synthetic_columns", "integer_harness", "integer_efo_harness"]
@@ -51,6 +51,10 @@ SHIPPED = sorted(p.stem for p in DERIVE.glob("*.toml"))
 #: variant): tests of the paper's facts (its coordinates x_s, x_l, its cases
 #: with the rfsea as plant) run on these; every other test runs on SHIPPED
 PAPER = ("fsea", "rfsea", "rfsea_twomass")
+#: the shipped topologies whose model is nonlinear (as their committed context
+#: JSON says: read without deriving, at collection)
+NONLINEAR = [n for n in SHIPPED if '"linear": false' in
+             (GENERATED / n / f"{n}_context.json").read_text()]
 
 # host builds of a header: zero warnings, as C99 and as C++11
 WARNINGS = ["-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wshadow", "-Wconversion",

@@ -25,7 +25,7 @@ from rfsea_gen.lagrange import derive
 from rfsea_gen.model import numeric_model
 from rfsea_gen.topology import loads
 
-from harness import same
+from harness import NONLINEAR, same
 
 # --------------------------------------------------------------------------- hand-derived systems
 
@@ -252,16 +252,17 @@ def test_state_space_reproduces_the_constrained_lagrangian_system(shipped, seed)
 NONLINEAR_GAIN = 10.0   # on the signals: a swing the linearisation gets wrong by > 1 %
 
 
-def test_full_equations_reproduce_the_constrained_lagrangian_system(shipped, seed=0):
+@pytest.mark.parametrize("name", NONLINEAR)
+def test_full_equations_reproduce_the_constrained_lagrangian_system(shipped_actuator, name,
+                                                                    seed=0):
     """A nonlinear model's full equations (rfsea_gen.numeric.dynamics, which the
     nonlinear plant and the EKF integrate) against the constrained Lagrangian
     system, from the operating point at rest under large inputs added to the
     holding ones: equal to 1e-8, where the linearisation is off by > 1 %."""
     from rfsea_gen.numeric import dynamics
 
-    d = shipped.derivation
-    if d.linear:
-        pytest.skip("a linear model: its state space is its full equations (compared above)")
+    d = shipped_actuator(name).derivation
+    assert not d.linear
     top = d.topology
     mech = _mechanics_system(top)
     u = _signals([i.name for i in top.inputs], np.random.default_rng(seed), NONLINEAR_GAIN)
