@@ -20,8 +20,9 @@ generate: $(STAMP)
 check: $(STAMP)
 	$(BIN)/rfsea-gen generate --check derive/*.toml
 
+# on every core (pytest-xdist); a single test file runs as plain pytest
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
 # dist/: the sdist, and the wheel built from it (both without build isolation)
 dist: $(STAMP)

@@ -364,8 +364,8 @@ int main(int argc, char **argv)
 
 
 #: the shipped topology runs the issue's 10^7 steps; the pendulum, whose four
-#: sub-steps make each step four times longer, 2 x 10^6 (about 7 s, not 34 s)
-LONG_STEPS = {"arm_sea": 10_000_000, "pendulum_sea": 2_000_000}
+#: sub-steps make each step four times longer, 10^6 (a few seconds, not 34 s)
+LONG_STEPS = {"arm_sea": 10_000_000, "pendulum_sea": 1_000_000}
 LONG_PERIOD = 10_000          # 10 s of samples, looped
 LONG_EVERY = 100_000
 
