@@ -37,7 +37,8 @@ def literal(value: float) -> str:
 
 def literal_single(value: float) -> str:
     """Shortest text that reads back as the float32 nearest to ``value``."""
-    single = np.float32(value)
+    with np.errstate(over="ignore"):    # refused just below, in one line
+        single = np.float32(value)
     if not np.isfinite(single):
         raise ValueError(f"constant {value!r} overflows single precision")
     text = np.format_float_scientific(single, unique=True, trim="-", exp_digits=2)

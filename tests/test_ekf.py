@@ -29,6 +29,7 @@ from rfsea_gen.cli import main
 from rfsea_gen.ekf import MAX_SUBSTEPS, design_ekf, pack, unpack
 from rfsea_gen.observers import _failer
 
+from harness import DERIVE
 from topologies import ROTARY, pendulum_sea
 
 #: the pendulum SEA of these tests: held at 0.5 rad, a motor inertia small
@@ -430,3 +431,12 @@ def test_a_nonlinear_model_without_a_known_input_gets_an_importable_ekf(tmp_path
     ekf = module.ExtendedKalmanFilter()
     estimate = ekf.step(*module.Y0)
     assert np.isfinite(estimate) and ekf.status == 0
+
+
+def test_a_constant_beyond_float_leaves_the_ekf_out_with_a_note():
+    """The float build cannot hold a constant beyond single precision: no EKF,
+    a note naming it, never a traceback from the printing."""
+    act = rfsea_gen.load(DERIVE / "arm_sea.toml", F_c=1e39, v_c=1e39, J_m=1e-3)
+    assert act.observers.ekf is None
+    assert "overflows single precision" in act.observers.omitted["ekf"]
+    assert act.context()["ekf"] is None
