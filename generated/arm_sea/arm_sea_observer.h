@@ -619,6 +619,34 @@ typedef struct {
     uint_least8_t status;
 } arm_sea_ekf_t;
 
+/* 1u when x_ and p_ (x and P packed) are a state of the filter: every state within its
+ * bound about the start, every variance in (0, bound^2], every covariance
+ * within twice the geometric mean of its variances; 0u otherwise (NaN too).
+ * Tested after predict, and before update for memory corrupted between calls. */
+ARM_SEA_INLINE uint_least8_t arm_sea_ekf_valid_(const arm_sea_real *x_, const arm_sea_real *p_)
+{
+    return (x_[0] * x_[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
+            && x_[1] * x_[1] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
+            && x_[2] * x_[2] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
+            && x_[3] * x_[3] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
+            && x_[4] * x_[4] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20)
+            && p_[0] > ARM_SEA_LIT(0.0, 0.0) && p_[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
+            && p_[1] * p_[1] <= ARM_SEA_LIT(4.0, 4.0) * p_[0] * p_[5]
+            && p_[2] * p_[2] <= ARM_SEA_LIT(4.0, 4.0) * p_[0] * p_[9]
+            && p_[3] * p_[3] <= ARM_SEA_LIT(4.0, 4.0) * p_[0] * p_[12]
+            && p_[4] * p_[4] <= ARM_SEA_LIT(4.0, 4.0) * p_[0] * p_[14]
+            && p_[5] > ARM_SEA_LIT(0.0, 0.0) && p_[5] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
+            && p_[6] * p_[6] <= ARM_SEA_LIT(4.0, 4.0) * p_[5] * p_[9]
+            && p_[7] * p_[7] <= ARM_SEA_LIT(4.0, 4.0) * p_[5] * p_[12]
+            && p_[8] * p_[8] <= ARM_SEA_LIT(4.0, 4.0) * p_[5] * p_[14]
+            && p_[9] > ARM_SEA_LIT(0.0, 0.0) && p_[9] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
+            && p_[10] * p_[10] <= ARM_SEA_LIT(4.0, 4.0) * p_[9] * p_[12]
+            && ARM_SEA_FINITE(p_[11]) && p_[11] * p_[11] <= ARM_SEA_LIT(4.0, 4.0) * p_[9] * p_[14]
+            && p_[12] > ARM_SEA_LIT(0.0, 0.0) && p_[12] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
+            && p_[13] * p_[13] <= ARM_SEA_LIT(4.0, 4.0) * p_[12] * p_[14]
+            && p_[14] > ARM_SEA_LIT(0.0, 0.0) && p_[14] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20)) ? 1u : 0u;
+}
+
 /* Start at the operating point at rest, with the linearised filter's steady
  * covariance there:
  *   every state zero. */
@@ -654,26 +682,7 @@ ARM_SEA_INLINE void arm_sea_ekf_init(arm_sea_ekf_t *ekf)
 ARM_SEA_INLINE arm_sea_real arm_sea_ekf_update(arm_sea_ekf_t *ekf, arm_sea_real theta_m, arm_sea_real theta_l)
 {
     /* a state or covariance corrupted since the last predict: restart first */
-    if (!(ekf->x[0] * ekf->x[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
-              && ekf->x[1] * ekf->x[1] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
-              && ekf->x[2] * ekf->x[2] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
-              && ekf->x[3] * ekf->x[3] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
-              && ekf->x[4] * ekf->x[4] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20)
-              && ekf->P[0] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
-              && ekf->P[1] * ekf->P[1] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[0] * ekf->P[5]
-              && ekf->P[2] * ekf->P[2] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[0] * ekf->P[9]
-              && ekf->P[3] * ekf->P[3] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[0] * ekf->P[12]
-              && ekf->P[4] * ekf->P[4] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[0] * ekf->P[14]
-              && ekf->P[5] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[5] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
-              && ekf->P[6] * ekf->P[6] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[5] * ekf->P[9]
-              && ekf->P[7] * ekf->P[7] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[5] * ekf->P[12]
-              && ekf->P[8] * ekf->P[8] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[5] * ekf->P[14]
-              && ekf->P[9] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[9] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
-              && ekf->P[10] * ekf->P[10] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[9] * ekf->P[12]
-              && ARM_SEA_FINITE(ekf->P[11]) && ekf->P[11] * ekf->P[11] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[9] * ekf->P[14]
-              && ekf->P[12] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[12] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
-              && ekf->P[13] * ekf->P[13] <= ARM_SEA_LIT(4.0, 4.0) * ekf->P[12] * ekf->P[14]
-              && ekf->P[14] > ARM_SEA_LIT(0.0, 0.0) && ekf->P[14] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20))) {
+    if (arm_sea_ekf_valid_(ekf->x, ekf->P) == 0u) {
         const uint_least8_t status_ = ekf->status | ARM_SEA_STATUS_STATE;
         arm_sea_ekf_init(ekf);
         ekf->status = status_;
@@ -1982,26 +1991,7 @@ ARM_SEA_INLINE void arm_sea_ekf_predict(arm_sea_ekf_t *ekf, arm_sea_real tau_m)
         Pn_[13] = w64_;
         w27_ = w27_ + w25_;
         Pn_[14] = w27_;
-        if (!(xn_[0] * xn_[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
-              && xn_[1] * xn_[1] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
-              && xn_[2] * xn_[2] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
-              && xn_[3] * xn_[3] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
-              && xn_[4] * xn_[4] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20)
-              && Pn_[0] > ARM_SEA_LIT(0.0, 0.0) && Pn_[0] <= ARM_SEA_LIT(90108392848709.78, 9.010839e+13)
-              && Pn_[1] * Pn_[1] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[0] * Pn_[5]
-              && Pn_[2] * Pn_[2] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[0] * Pn_[9]
-              && Pn_[3] * Pn_[3] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[0] * Pn_[12]
-              && Pn_[4] * Pn_[4] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[0] * Pn_[14]
-              && Pn_[5] > ARM_SEA_LIT(0.0, 0.0) && Pn_[5] <= ARM_SEA_LIT(848136763673.0073, 8.4813677e+11)
-              && Pn_[6] * Pn_[6] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[5] * Pn_[9]
-              && Pn_[7] * Pn_[7] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[5] * Pn_[12]
-              && Pn_[8] * Pn_[8] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[5] * Pn_[14]
-              && Pn_[9] > ARM_SEA_LIT(0.0, 0.0) && Pn_[9] <= ARM_SEA_LIT(1.1884733951748819e+19, 1.1884734e+19)
-              && Pn_[10] * Pn_[10] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[9] * Pn_[12]
-              && ARM_SEA_FINITE(Pn_[11]) && Pn_[11] * Pn_[11] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[9] * Pn_[14]
-              && Pn_[12] > ARM_SEA_LIT(0.0, 0.0) && Pn_[12] <= ARM_SEA_LIT(1.3137134704618709e+17, 1.3137135e+17)
-              && Pn_[13] * Pn_[13] <= ARM_SEA_LIT(4.0, 4.0) * Pn_[12] * Pn_[14]
-              && Pn_[14] > ARM_SEA_LIT(0.0, 0.0) && Pn_[14] <= ARM_SEA_LIT(1.5472029984096738e+20, 1.547203e+20))) {
+        if (arm_sea_ekf_valid_(xn_, Pn_) == 0u) {
             const uint_least8_t status_ = ekf->status | ARM_SEA_STATUS_STATE;
             arm_sea_ekf_init(ekf);
             ekf->status = status_;
